@@ -1,0 +1,122 @@
+//! Ray queries over a set of primitives: the [`Accel`] interface, the primitive set it
+//! answers for, and the brute-force implementation that every acceleration structure
+//! must agree with, ray for ray.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use whitted_accel::{build, AccelKind, BuildParams, PrimitiveSet};
+//! use whitted_geom::{Ray, Sphere, Vec3};
+//!
+//! let mut prims = PrimitiveSet::default();
+//! prims.add_mesh(&[Vec3::ZERO, Vec3::X, Vec3::Y], &[[0, 1, 2]]).unwrap();
+//! prims.add_sphere(Sphere::new(Vec3::new(0.0, 0.0, 5.0), 1.0)).unwrap();
+//! let accel = build(AccelKind::Brute, Arc::new(prims), &BuildParams::default());
+//!
+//! let ray = Ray::new(Vec3::new(0.2, 0.2, -1.0), Vec3::Z);
+//! let hit = accel.closest_hit(&ray).unwrap();
+//! assert_eq!((hit.prim, hit.t), (0, 1.0));
+//! assert!(accel.occluded(&ray));
+//! ```
+#![deny(missing_docs)]
+
+mod brute;
+mod counters;
+mod primitive;
+mod stats;
+mod validate;
+
+pub use brute::BruteForce;
+pub use counters::{Counter, NoCounter, TraversalCounters};
+pub use primitive::{Hit, Primitive, PrimitiveError, PrimitiveSet, RayQuery};
+pub use stats::AccelStats;
+pub use validate::ValidationError;
+
+use std::fmt;
+use std::str::FromStr;
+use std::sync::Arc;
+use whitted_geom::Ray;
+
+/// An acceleration structure: answers the two questions a ray asks of a scene.
+///
+/// Every implementation answers exactly as [`BruteForce`] does: the same closest
+/// primitive (or, when two primitives tie, an equal t) and the same any-hit answer.
+/// Queries on an invalid ray (see [`Ray::is_valid`]) report no hit.
+pub trait Accel: Send + Sync {
+    /// Which structure this is.
+    fn kind(&self) -> AccelKind;
+
+    /// The primitives the structure was built over.
+    fn primitives(&self) -> &PrimitiveSet;
+
+    /// The closest hit with t in [ray.t_min, ray.t_max], if any.
+    fn closest_hit(&self, ray: &Ray) -> Option<Hit>;
+
+    /// Whether anything is hit with t in [ray.t_min, ray.t_max]; returns at the first hit.
+    fn occluded(&self, ray: &Ray) -> bool;
+
+    /// [`Accel::closest_hit`], also counting the traversal work into `counters`.
+    fn closest_hit_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> Option<Hit>;
+
+    /// [`Accel::occluded`], also counting the traversal work into `counters`.
+    fn occluded_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> bool;
+
+    /// Build and size statistics.
+    fn stats(&self) -> &AccelStats;
+
+    /// Checks every structural invariant; used after every build in tests.
+    ///
+    /// # Errors
+    /// The first invariant found broken.
+    fn validate(&self) -> Result<(), ValidationError>;
+}
+
+/// The acceleration structures whitted can build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AccelKind {
+    /// Test every primitive: the oracle.
+    Brute,
+}
+
+impl AccelKind {
+    /// Every kind, in the order reports list them.
+    pub const ALL: [AccelKind; 1] = [AccelKind::Brute];
+
+    /// The name used in scene files and on the command line.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Brute => "brute",
+        }
+    }
+}
+
+impl fmt::Display for AccelKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The name given is not an acceleration structure.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("unknown accelerator \"{0}\" (expected one of: {names})", names = AccelKind::ALL.map(AccelKind::name).join(", "))]
+pub struct UnknownAccel(pub String);
+
+impl FromStr for AccelKind {
+    type Err = UnknownAccel;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL.into_iter().find(|k| k.name() == s).ok_or_else(|| UnknownAccel(s.to_owned()))
+    }
+}
+
+/// Build settings shared by all structures.
+#[derive(Clone, Debug, Default)]
+pub struct BuildParams {}
+
+/// Builds the structure `kind` over `prims`.
+#[must_use]
+pub fn build(kind: AccelKind, prims: Arc<PrimitiveSet>, params: &BuildParams) -> Box<dyn Accel> {
+    let _ = params;
+    match kind {
+        AccelKind::Brute => Box::new(BruteForce::new(prims)),
+    }
+}

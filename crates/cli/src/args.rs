@@ -1,0 +1,124 @@
+//! Command-line arguments.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+use whitted_accel::AccelKind;
+use whitted_geom::TriangleTest;
+use whitted_render::CropWindow;
+
+/// whitted: a Whitted-style CPU ray tracer with exchangeable acceleration structures.
+#[derive(Debug, Parser)]
+#[command(name = "whitted", version, about, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene (the built-in 1980 Whitted scene when none is given) to an image.
+    Render(RenderArgs),
+    /// Describe a scene and the acceleration structures built over it.
+    Info(InfoArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// A scene file (.toml); without it, the built-in default scene.
+    pub scene: Option<PathBuf>,
+    /// The output image: .png (sRGB), .exr or .pfm (linear float).
+    #[arg(short, long, value_name = "OUT")]
+    pub output: Option<PathBuf>,
+    /// The acceleration structure.
+    #[arg(long, value_name = "NAME", value_parser = parse_accel)]
+    pub accel: Option<AccelKind>,
+    /// Samples per pixel.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub spp: Option<u32>,
+    /// Image size, e.g. 640x480.
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// The deepest chain of reflection and refraction rays.
+    #[arg(long, value_name = "N")]
+    pub max_depth: Option<u32>,
+    /// Render only the pixels [X0, X1) × [Y0, Y1) of the full image.
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_crop)]
+    pub crop: Option<CropWindow>,
+    /// The ray–triangle test.
+    #[arg(long, value_name = "TEST", value_parser = parse_triangle_test)]
+    pub triangle_test: Option<TriangleTest>,
+    /// Exposure in stops for PNG output (overrides the scene's).
+    #[arg(long, value_name = "EV", allow_hyphen_values = true)]
+    pub exposure: Option<f32>,
+    /// Tile side in pixels.
+    #[arg(long, value_name = "N", default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub tile_size: u32,
+    /// No progress bar and no summary.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// A scene file (.toml); without it, the built-in default scene.
+    pub scene: Option<PathBuf>,
+    /// The structure to build and describe, or `all`.
+    #[arg(long, value_name = "NAME|all", default_value = "all")]
+    pub accel: String,
+    /// Worker threads for the builds (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+}
+
+pub fn parse_accel(s: &str) -> Result<AccelKind, String> {
+    s.parse::<AccelKind>().map_err(|e| e.to_string())
+}
+
+pub fn parse_triangle_test(s: &str) -> Result<TriangleTest, String> {
+    match s {
+        "watertight" => Ok(TriangleTest::Watertight),
+        "moller-trumbore" => Ok(TriangleTest::MollerTrumbore),
+        _ => Err(format!("expected \"watertight\" or \"moller-trumbore\", found \"{s}\"")),
+    }
+}
+
+pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT such as 640x480, found \"{s}\""))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("expected a positive width, found \"{w}\""))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("expected a positive height, found \"{h}\""))?;
+    if w == 0 || h == 0 {
+        return Err(format!("the size must be positive, found {w}x{h}"));
+    }
+    Ok((w, h))
+}
+
+pub fn parse_crop(s: &str) -> Result<CropWindow, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let [x0, y0, x1, y1] = parts[..] else {
+        return Err(format!("expected X0,Y0,X1,Y1 such as 0,0,320,240, found \"{s}\""));
+    };
+    let n = |v: &str| v.parse::<u32>().map_err(|_| format!("expected a pixel coordinate, found \"{v}\""));
+    let (x0, y0, x1, y1) = (n(x0)?, n(y0)?, n(x1)?, n(y1)?);
+    if x0 >= x1 || y0 >= y1 {
+        return Err(format!("the crop must have X0 < X1 and Y0 < Y1, found {s}"));
+    }
+    Ok(CropWindow { x0, y0, x1, y1 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_and_crops() {
+        assert_eq!(parse_size("640x480"), Ok((640, 480)));
+        assert!(parse_size("640").is_err() && parse_size("0x5").is_err() && parse_size("-3x5").is_err());
+        assert_eq!(parse_crop("1,2,3,4"), Ok(CropWindow { x0: 1, y0: 2, x1: 3, y1: 4 }));
+        assert!(parse_crop("1,2,3").is_err() && parse_crop("3,2,1,4").is_err());
+    }
+}

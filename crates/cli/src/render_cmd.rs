@@ -1,0 +1,100 @@
+//! `whitted render`.
+
+use crate::args::RenderArgs;
+use crate::scene_input::{default_output, load, pool};
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::time::Instant;
+use whitted_accel::{BuildParams, build};
+use whitted_formats::{ImageFormat, write_image};
+use whitted_render::{RenderOptions, render};
+
+pub fn run(a: &RenderArgs) -> Result<()> {
+    let loaded = load(a.scene.as_deref())?;
+    let mut b = loaded.builder;
+    if let Some(spp) = a.spp {
+        b.film.samples_per_pixel = spp;
+    }
+    if let Some((w, h)) = a.size {
+        b.film.width = w;
+        b.film.height = h;
+    }
+    if let Some(d) = a.max_depth {
+        b.settings.max_depth = d;
+    }
+    if let Some(k) = a.accel {
+        b.settings.accel = k;
+    }
+    if let Some(t) = a.triangle_test {
+        b.settings.triangle_test = t;
+    }
+    let scene = b.build()?;
+    if let Some(crop) = &a.crop {
+        scene.film.check_crop(crop)?;
+    }
+    let exposure = a.exposure.unwrap_or(loaded.exposure);
+    if !exposure.is_finite() {
+        anyhow::bail!("the exposure must be a finite number of stops, got {exposure}");
+    }
+    let out =
+        a.output.clone().unwrap_or_else(|| default_output(a.scene.as_deref(), loaded.output.as_deref()));
+    ImageFormat::from_path(&out)?;
+
+    let pool = pool(a.threads)?;
+    let build_start = Instant::now();
+    let accel =
+        pool.install(|| build(scene.settings.accel, scene.primitives().clone(), &BuildParams::default()));
+    let build_time = build_start.elapsed();
+
+    let window = a.crop.unwrap_or_else(|| scene.film.full_window());
+    let pixels = u64::from(window.width()) * u64::from(window.height());
+    let bar = if a.quiet || !std::io::stderr().is_terminal() {
+        ProgressBar::hidden()
+    } else {
+        let style = ProgressStyle::with_template(
+            "{spinner} rendering [{bar:40}] {percent:>3}%  {elapsed_precise} elapsed, ETA {eta}",
+        )
+        .map(|s| s.progress_chars("=> "))
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+        ProgressBar::new(pixels).with_style(style)
+    };
+    let options = RenderOptions { crop: a.crop, tile_size: a.tile_size };
+    let (film, stats) =
+        pool.install(|| render(&scene, accel.as_ref(), &options, &|done| bar.set_position(done)))?;
+    bar.finish_and_clear();
+
+    write_image(&out, film.width(), film.height(), film.pixels(), exposure)
+        .context("cannot write the image")?;
+    if !a.quiet {
+        let r = stats.rays;
+        eprintln!(
+            "rendered {}x{} at {} spp with {} ({} primitives, built in {:.3} s) on {} threads in {:.3} s",
+            film.width(),
+            film.height(),
+            scene.film.samples_per_pixel,
+            accel.kind(),
+            scene.primitives().len(),
+            build_time.as_secs_f64(),
+            pool.current_num_threads(),
+            stats.elapsed.as_secs_f64(),
+        );
+        eprintln!(
+            "{:.3} M rays ({:.3} M camera, {:.3} M shadow, {:.3} M reflected, {:.3} M refracted): {:.2} M rays/s",
+            r.total() as f64 * 1e-6,
+            r.camera as f64 * 1e-6,
+            r.shadow as f64 * 1e-6,
+            r.reflection as f64 * 1e-6,
+            r.refraction as f64 * 1e-6,
+            stats.rays_per_second() * 1e-6,
+        );
+        if stats.non_finite_samples > 0 {
+            eprintln!(
+                "warning: {} samples had non-finite radiance and were counted as black",
+                stats.non_finite_samples
+            );
+        }
+        eprintln!("wrote {}", out.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,44 @@
+//! Where a scene comes from: a file, or the built-in default.
+
+use anyhow::Result;
+use std::path::{Path, PathBuf};
+use whitted_formats::{LoadedScene, load_scene, parse_scene};
+
+/// The built-in default scene: Whitted's 1980 checkerboard, mirror and glass spheres.
+pub const DEFAULT_SCENE: &str = include_str!("../../../scenes/whitted.toml");
+
+/// The name the default scene goes by in messages.
+pub const DEFAULT_SCENE_NAME: &str = "<built-in scene>";
+
+/// Reads `scene`, or the default scene when `None`; prints the reader's warnings.
+pub fn load(scene: Option<&Path>) -> Result<LoadedScene> {
+    let loaded = match scene {
+        Some(p) => load_scene(p)?,
+        None => parse_scene(DEFAULT_SCENE, Path::new(DEFAULT_SCENE_NAME))?,
+    };
+    for w in &loaded.warnings.0 {
+        eprintln!("warning: {w}");
+    }
+    Ok(loaded)
+}
+
+/// The default output: the file's `film.output`, else `whitted.png` for the default
+/// scene, else the scene's name with `.png`.
+pub fn default_output(scene: Option<&Path>, from_file: Option<&Path>) -> PathBuf {
+    if let Some(p) = from_file {
+        return p.to_path_buf();
+    }
+    match scene.and_then(Path::file_stem) {
+        Some(stem) => PathBuf::from(stem).with_extension("png"),
+        None => PathBuf::from("whitted.png"),
+    }
+}
+
+/// A thread pool of `threads` workers (rayon's default when `None`).
+pub fn pool(threads: Option<u16>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        b = b.num_threads(usize::from(n));
+    }
+    Ok(b.build()?)
+}

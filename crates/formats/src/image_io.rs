@@ -1,0 +1,289 @@
+//! Image output (PNG, OpenEXR, PFM, chosen by extension) and texture input.
+
+use crate::error::FormatError;
+use glam::Vec3;
+use std::io::Write;
+use std::path::Path;
+use whitted_render::Image;
+
+/// The image file formats whitted writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// 8-bit sRGB PNG: exposure applied, clamped to [0, 1].
+    Png,
+    /// OpenEXR, 32-bit float linear RGB.
+    Exr,
+    /// Portable Float Map: 32-bit float linear RGB, little-endian, rows bottom to top.
+    Pfm,
+}
+
+impl ImageFormat {
+    /// The format named by `path`'s extension.
+    ///
+    /// # Errors
+    /// An extension other than `.png`, `.exr` or `.pfm`.
+    pub fn from_path(path: &Path) -> Result<Self, FormatError> {
+        match path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref() {
+            Some("png") => Ok(Self::Png),
+            Some("exr") => Ok(Self::Exr),
+            Some("pfm") => Ok(Self::Pfm),
+            _ => Err(FormatError::invalid(
+                path,
+                "unknown image format (expected a .png, .exr or .pfm file name)",
+            )),
+        }
+    }
+}
+
+/// The sRGB transfer function of a linear value in [0, 1] (IEC 61966-2-1:1999, §5.2).
+#[inline]
+#[must_use]
+pub fn linear_to_srgb(x: f32) -> f32 {
+    if x <= 0.003_130_8 { 12.92 * x } else { 1.055 * x.powf(1.0 / 2.4) - 0.055 }
+}
+
+/// The inverse sRGB transfer function (IEC 61966-2-1:1999, §5.2).
+#[inline]
+#[must_use]
+pub fn srgb_to_linear(x: f32) -> f32 {
+    if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
+}
+
+/// A linear value as an 8-bit sRGB code: scaled by `gain`, clamped, encoded, rounded.
+#[inline]
+#[must_use]
+pub fn to_srgb8(x: f32, gain: f32) -> u8 {
+    let v = (x * gain).clamp(0.0, 1.0);
+    let v = if v.is_nan() { 0.0 } else { v };
+    (linear_to_srgb(v) * 255.0 + 0.5) as u8
+}
+
+/// The 8-bit sRGB bytes (RGB, row by row from the top) of linear `pixels` with an exposure
+/// of `exposure` stops (a gain of 2^exposure).
+#[must_use]
+pub fn srgb8_bytes(pixels: &[Vec3], exposure: f32) -> Vec<u8> {
+    let gain = exposure.exp2();
+    pixels.iter().flat_map(|p| [to_srgb8(p.x, gain), to_srgb8(p.y, gain), to_srgb8(p.z, gain)]).collect()
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> FormatError {
+    FormatError::Io { path: path.to_path_buf(), message: e.to_string() }
+}
+
+/// Writes `width × height` linear RGB `pixels` (row by row from the top) to `path`, in
+/// the format its extension names. `exposure` (stops) applies to PNG only: the float
+/// formats keep the linear values.
+///
+/// # Errors
+/// An unknown extension, a pixel count that does not match, or a failed write.
+pub fn write_image(
+    path: &Path,
+    width: u32,
+    height: u32,
+    pixels: &[Vec3],
+    exposure: f32,
+) -> Result<(), FormatError> {
+    let format = ImageFormat::from_path(path)?;
+    if pixels.len() != width as usize * height as usize {
+        return Err(FormatError::invalid(
+            path,
+            format!("{} pixels for a {width}x{height} image", pixels.len()),
+        ));
+    }
+    match format {
+        ImageFormat::Png => {
+            let bytes = srgb8_bytes(pixels, exposure);
+            image::save_buffer(path, &bytes, width, height, image::ExtendedColorType::Rgb8)
+                .map_err(|e| io_err(path, e))
+        }
+        ImageFormat::Exr => {
+            let w = width as usize;
+            exr::prelude::write_rgb_file(path, w, height as usize, |x, y| {
+                let p = pixels[y * w + x];
+                (p.x, p.y, p.z)
+            })
+            .map_err(|e| io_err(path, e))
+        }
+        ImageFormat::Pfm => {
+            let mut f =
+                std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| FormatError::io(path, &e))?);
+            write_pfm(&mut f, width, height, pixels).map_err(|e| FormatError::io(path, &e))
+        }
+    }
+}
+
+/// PFM: "PF", the size, a negative scale for little-endian, then float RGB rows from the
+/// bottom of the image to the top (the format's definition; Debevec's HDRShop notes).
+fn write_pfm(out: &mut impl Write, width: u32, height: u32, pixels: &[Vec3]) -> std::io::Result<()> {
+    write!(out, "PF\n{width} {height}\n-1.0\n")?;
+    for row in pixels.chunks(width as usize).rev() {
+        for p in row {
+            for c in [p.x, p.y, p.z] {
+                out.write_all(&c.to_le_bytes())?;
+            }
+        }
+    }
+    out.flush()
+}
+
+/// Reads a PFM file written by [`write_image`] (or any little- or big-endian RGB PFM),
+/// returning width, height and pixels row by row from the top.
+///
+/// # Errors
+/// A malformed header or too few bytes.
+pub fn read_pfm(path: &Path) -> Result<(u32, u32, Vec<Vec3>), FormatError> {
+    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, &e))?;
+    let bad = |m: &str| FormatError::invalid(path, m);
+    let mut fields = Vec::new();
+    let mut pos = 0;
+    while fields.len() < 4 {
+        while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        let start = pos;
+        while pos < bytes.len() && !bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        if start == pos {
+            return Err(bad("truncated PFM header"));
+        }
+        fields.push(String::from_utf8_lossy(&bytes[start..pos]).into_owned());
+    }
+    pos += 1;
+    if fields[0] != "PF" {
+        return Err(bad("not an RGB PFM file (expected \"PF\")"));
+    }
+    let w: u32 = fields[1].parse().map_err(|_| bad("bad PFM width"))?;
+    let h: u32 = fields[2].parse().map_err(|_| bad("bad PFM height"))?;
+    let scale: f32 = fields[3].parse().map_err(|_| bad("bad PFM scale"))?;
+    let n = w as usize * h as usize;
+    let data = bytes.get(pos..).unwrap_or(&[]);
+    if data.len() < n * 12 {
+        return Err(bad("PFM file holds fewer pixels than its header says"));
+    }
+    let value = |i: usize| {
+        let b = [data[4 * i], data[4 * i + 1], data[4 * i + 2], data[4 * i + 3]];
+        if scale < 0.0 { f32::from_le_bytes(b) } else { f32::from_be_bytes(b) }
+    };
+    let mut pixels = vec![Vec3::ZERO; n];
+    for y in 0..h as usize {
+        let src_row = h as usize - 1 - y;
+        for x in 0..w as usize {
+            let i = (src_row * w as usize + x) * 3;
+            pixels[y * w as usize + x] = Vec3::new(value(i), value(i + 1), value(i + 2));
+        }
+    }
+    Ok((w, h, pixels))
+}
+
+/// Reads an image file (PNG or JPEG) as a linear-RGB texture, undoing the sRGB encoding.
+///
+/// # Errors
+/// The file cannot be read or decoded, or is larger than the decoder's memory limit.
+pub fn read_texture(path: &Path) -> Result<Image, FormatError> {
+    let reader = image::ImageReader::open(path).map_err(|e| FormatError::io(path, &e))?;
+    let reader = reader.with_guessed_format().map_err(|e| FormatError::io(path, &e))?;
+    let img = reader.decode().map_err(|e| FormatError::invalid(path, format!("cannot decode image: {e}")))?;
+    let (w, h) = (img.width(), img.height());
+    let texels: Vec<Vec3> = match img {
+        image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_) => {
+            img.to_rgb32f().pixels().map(|p| Vec3::from(p.0)).collect()
+        }
+        _ => img
+            .to_rgb16()
+            .pixels()
+            .map(|p| Vec3::from(p.0.map(|c| srgb_to_linear(f32::from(c) / 65535.0))))
+            .collect(),
+    };
+    Image::new(w, h, texels).ok_or_else(|| FormatError::invalid(path, "the image is empty"))
+}
+
+/// Reads a PNG as 8-bit sRGB RGB bytes (for comparing renders with references).
+///
+/// # Errors
+/// The file cannot be read or decoded.
+pub fn read_png_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), FormatError> {
+    let img =
+        image::open(path).map_err(|e| FormatError::invalid(path, format!("cannot decode image: {e}")))?;
+    let rgb = img.to_rgb8();
+    Ok((rgb.width(), rgb.height(), rgb.into_raw()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("whitted-img-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    fn gradient() -> Vec<Vec3> {
+        (0..12).map(|i| Vec3::new(i as f32 / 11.0, 2.0 * i as f32, -0.5)).collect()
+    }
+
+    #[test]
+    fn srgb_round_trips_and_has_known_values() {
+        assert_eq!(to_srgb8(0.0, 1.0), 0);
+        assert_eq!(to_srgb8(1.0, 1.0), 255);
+        assert_eq!(to_srgb8(0.5, 1.0), 188);
+        assert_eq!(to_srgb8(0.25, 2.0), 188, "one stop of exposure doubles");
+        assert_eq!(to_srgb8(f32::NAN, 1.0), 0);
+        for x in [0.0f32, 0.001, 0.2, 0.7, 1.0] {
+            assert!((srgb_to_linear(linear_to_srgb(x)) - x).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn pfm_round_trips_bottom_row_first() {
+        let p = temp("g.pfm");
+        write_image(&p, 4, 3, &gradient(), 0.0).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        assert!(bytes.starts_with(b"PF\n4 3\n-1.0\n"));
+        // The first stored pixel is the bottom-left one: index 8.
+        let first = f32::from_le_bytes(bytes[12..16].try_into().unwrap());
+        assert_eq!(first, gradient()[8].x);
+        let (w, h, px) = read_pfm(&p).unwrap();
+        assert_eq!((w, h), (4, 3));
+        assert_eq!(px, gradient());
+    }
+
+    #[test]
+    fn exr_keeps_linear_floats() {
+        let p = temp("g.exr");
+        write_image(&p, 4, 3, &gradient(), 0.0).unwrap();
+        let img = exr::prelude::read_first_rgba_layer_from_file(
+            &p,
+            |res, _| vec![Vec3::ZERO; res.width() * res.height()],
+            |px: &mut Vec<Vec3>, pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                px[pos.y() * 4 + pos.x()] = Vec3::new(r, g, b)
+            },
+        )
+        .unwrap();
+        assert_eq!(img.layer_data.channel_data.pixels, gradient());
+    }
+
+    #[test]
+    fn png_is_srgb_and_clamped() {
+        let p = temp("g.png");
+        write_image(&p, 4, 3, &gradient(), 0.0).unwrap();
+        let (w, h, bytes) = read_png_rgb8(&p).unwrap();
+        assert_eq!((w, h), (4, 3));
+        assert_eq!(&bytes[..3], &[0, 0, 0]);
+        assert_eq!(&bytes[33..36], &[255, 255, 0]);
+        let tex = read_texture(&p).unwrap();
+        assert!((tex.bilinear(glam::Vec2::new(0.875, 1.0 / 6.0)).x - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn unknown_extensions_and_sizes_are_refused() {
+        assert!(
+            write_image(&temp("a.bmp"), 1, 1, &[Vec3::ZERO], 0.0)
+                .unwrap_err()
+                .to_string()
+                .contains(".png, .exr or .pfm")
+        );
+        assert!(write_image(&temp("a.png"), 2, 1, &[Vec3::ZERO], 0.0).is_err());
+    }
+}

@@ -1,0 +1,172 @@
+//! Mesh files (OBJ with MTL materials, PLY; `.gz` accepted) into scene meshes.
+
+use crate::error::{FormatError, Warnings};
+use crate::image_io::read_texture;
+use crate::io::{format_extension, read_text};
+use crate::obj::{MtlMaterial, parse_mtl, parse_obj};
+use crate::ply::read_ply;
+use glam::{Vec2, Vec3};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use whitted_render::{Dielectric, Image, Material, MaterialId, Mesh, SceneBuilder, Texture};
+
+/// The geometry of a mesh file, without materials.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshGeometry {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Per-vertex normals, or empty.
+    pub normals: Vec<Vec3>,
+    /// Per-vertex texture coordinates, or empty.
+    pub uvs: Vec<Vec2>,
+    /// Triangles in the file's face order (polygons fanned in place).
+    pub indices: Vec<[u32; 3]>,
+}
+
+/// Image textures already read, by path, so a scene reads each file once.
+#[derive(Debug, Default)]
+pub struct TextureCache(HashMap<PathBuf, Arc<Image>>);
+
+impl TextureCache {
+    /// The texture at `path`, read on first use.
+    ///
+    /// # Errors
+    /// The image cannot be read or decoded.
+    pub fn get(&mut self, path: &Path) -> Result<Arc<Image>, FormatError> {
+        if let Some(img) = self.0.get(path) {
+            return Ok(img.clone());
+        }
+        let img = Arc::new(read_texture(path)?);
+        self.0.insert(path.to_path_buf(), img.clone());
+        Ok(img)
+    }
+}
+
+fn check_format(path: &Path) -> Result<String, FormatError> {
+    match format_extension(path).as_deref() {
+        Some(ext @ ("obj" | "ply")) => Ok(ext.to_owned()),
+        _ => Err(FormatError::invalid(path, "unknown mesh format (expected .obj or .ply, optionally .gz)")),
+    }
+}
+
+/// Reads the triangles of an OBJ or PLY file (materials are ignored).
+///
+/// # Errors
+/// The file cannot be read or is malformed.
+pub fn read_mesh_geometry(path: &Path) -> Result<MeshGeometry, FormatError> {
+    if check_format(path)? == "obj" {
+        let m = parse_obj(path, &read_text(path)?)?;
+        Ok(MeshGeometry { positions: m.positions, normals: m.normals, uvs: m.uvs, indices: m.indices })
+    } else {
+        let m = read_ply(path)?;
+        Ok(MeshGeometry { positions: m.positions, normals: m.normals, uvs: m.uvs, indices: m.indices })
+    }
+}
+
+/// Whitted's material for an MTL entry: `Kd` (or `map_Kd` tinted by `Kd`) is the diffuse
+/// colour, `Ks` and `Ns` the highlight, `Ke` the emission; `illum` 3 and 5 make `Ks` a
+/// mirror reflectance, `illum` 4, 6 and 7 (or `d` < 1 with `Ni` > 1) a dielectric of index
+/// `Ni` tinted by `Tf`.
+fn material_from_mtl(
+    m: &MtlMaterial,
+    mtl_dir: &Path,
+    textures: &mut TextureCache,
+) -> Result<Material, FormatError> {
+    let kd = m.diffuse.unwrap_or(Vec3::splat(0.8));
+    let ks = m.specular.unwrap_or(Vec3::ZERO);
+    let diffuse = match &m.diffuse_map {
+        Some(file) => Texture::Image {
+            image: textures.get(&mtl_dir.join(file))?,
+            tint: m.diffuse.unwrap_or(Vec3::ONE),
+            scale: Vec2::ONE,
+        },
+        None => Texture::Constant(kd),
+    };
+    let illum = m.illum.unwrap_or(2);
+    let transparent =
+        matches!(illum, 4 | 6 | 7) || (m.dissolve.is_some_and(|d| d < 1.0) && m.ior.is_some_and(|n| n > 1.0));
+    let mut mat = Material {
+        name: m.name.clone(),
+        diffuse,
+        specular: ks,
+        exponent: m.shininess.unwrap_or(10.0).max(0.0),
+        emission: m.emission.unwrap_or(Vec3::ZERO),
+        ..Material::default()
+    };
+    if matches!(illum, 3 | 5) {
+        mat.mirror = ks;
+    }
+    if transparent {
+        mat.dielectric = Some(Dielectric {
+            ior: m.ior.filter(|&n| n > 0.0).unwrap_or(1.5),
+            transmit: m.transmission_filter.unwrap_or(Vec3::ONE),
+            absorption: Vec3::ZERO,
+        });
+    }
+    Ok(mat)
+}
+
+/// Reads a mesh file into a scene mesh. With `material`, every triangle gets it and any
+/// MTL file is not read; otherwise the OBJ's `usemtl` materials are read from its
+/// `mtllib` files (relative to the OBJ) and added to `builder`, and triangles without one
+/// get `fallback`.
+///
+/// # Errors
+/// The file or a material library cannot be read or is malformed, or a `usemtl` names a
+/// material no library defines.
+pub fn load_mesh(
+    path: &Path,
+    material: Option<MaterialId>,
+    fallback: MaterialId,
+    builder: &mut SceneBuilder,
+    textures: &mut TextureCache,
+    warnings: &mut Warnings,
+) -> Result<Mesh, FormatError> {
+    if check_format(path)? == "ply" {
+        let m = read_ply(path)?;
+        return Ok(Mesh {
+            positions: m.positions,
+            normals: m.normals,
+            uvs: m.uvs,
+            indices: m.indices,
+            materials: vec![material.unwrap_or(fallback)],
+        });
+    }
+    let obj = parse_obj(path, &read_text(path)?)?;
+    let materials = match material {
+        Some(m) => vec![m],
+        None if obj.material_names.is_empty() => vec![fallback],
+        None => {
+            let dir = path.parent().unwrap_or(Path::new(""));
+            let mut library: HashMap<String, MtlMaterial> = HashMap::new();
+            for (file, location) in &obj.material_libraries {
+                let mtl_path = dir.join(file);
+                let text = read_text(&mtl_path).map_err(|e| {
+                    FormatError::at(
+                        location.clone(),
+                        format!("cannot read material library \"{}\": {e}", mtl_path.display()),
+                    )
+                })?;
+                for m in parse_mtl(&mtl_path, &text)? {
+                    library.entry(m.name.clone()).or_insert(m);
+                }
+            }
+            let mut ids = Vec::with_capacity(obj.material_names.len());
+            for name in &obj.material_names {
+                match library.get(name) {
+                    Some(m) => ids.push(builder.add_material(material_from_mtl(m, dir, textures)?)),
+                    None => {
+                        warnings.push(format!(
+                            "{}: material \"{name}\" is not defined by any mtllib; using the default material",
+                            path.display()
+                        ));
+                        ids.push(fallback);
+                    }
+                }
+            }
+            obj.face_materials.iter().map(|m| m.map_or(fallback, |i| ids[i as usize])).collect()
+        }
+    };
+    Ok(Mesh { positions: obj.positions, normals: obj.normals, uvs: obj.uvs, indices: obj.indices, materials })
+}

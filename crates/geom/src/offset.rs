@@ -1,0 +1,107 @@
+//! Spawning secondary rays from a surface without self-intersection.
+//!
+//! A hit point carries rounding error, so a ray started exactly there may hit its own
+//! surface again ("shadow acne"). Instead of a scene-wide ε, the origin is pushed off
+//! the surface along the geometric normal by an amount that scales with the point's
+//! magnitude (Wächter & Binder 2019, "A Fast and Robust Method for Avoiding
+//! Self-Intersection", *Ray Tracing Gems*, ch. 6, listing 6-1).
+
+use crate::ray::Ray;
+use glam::Vec3;
+
+/// Below this magnitude a coordinate is offset by a fixed amount instead of in ULPs,
+/// since ULPs vanish near zero (Wächter & Binder 2019, `origin()`).
+const ORIGIN: f32 = 1.0 / 32.0;
+/// The fixed offset per unit normal near zero (Wächter & Binder 2019, `float_scale()`).
+const FLOAT_SCALE: f32 = 1.0 / 65536.0;
+/// ULPs of offset per unit normal elsewhere (Wächter & Binder 2019, `int_scale()`).
+const INT_SCALE: f32 = 256.0;
+
+/// The point `p` moved off its surface along the geometric normal `n` (not necessarily
+/// unit, but of length about 1), to the side `n` points to: by `INT_SCALE·nᵢ` ULPs of each
+/// coordinate, or by `FLOAT_SCALE·nᵢ` for coordinates within 1/32 of zero (Wächter &
+/// Binder 2019, listing 6-1). Flip `n` to offset to the other side.
+#[inline]
+#[must_use]
+pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
+    let mut out = p;
+    for i in 0..3 {
+        let pi = p[i];
+        let ni = n[i];
+        out[i] = if pi.abs() < ORIGIN {
+            pi + FLOAT_SCALE * ni
+        } else {
+            // Move |INT_SCALE·nᵢ| ULPs along the sign of nᵢ: adding to the bit pattern
+            // moves away from zero, so the step's sign depends on the sign of pᵢ.
+            let steps = (INT_SCALE * ni) as i32;
+            let steps = if pi < 0.0 { -steps } else { steps };
+            f32::from_bits((pi.to_bits() as i32).wrapping_add(steps) as u32)
+        };
+    }
+    if out.is_finite() { out } else { p }
+}
+
+/// A ray from the surface point `p` (geometric normal `n`) in direction `dir`, its origin
+/// offset to the side of the surface that `dir` leaves into.
+#[inline]
+#[must_use]
+pub fn spawn_ray(p: Vec3, n: Vec3, dir: Vec3) -> Ray {
+    let n = if n.dot(dir) < 0.0 { -n } else { n };
+    Ray::new(offset_ray_origin(p, n), dir)
+}
+
+/// The relative amount by which a ray spawned toward a point stops short of it, so it
+/// does not hit the surface the point lies on (pbrt-v4's `ShadowEpsilon`).
+pub const SHADOW_EPSILON: f32 = 1e-4;
+
+/// A ray from the surface point `p` (geometric normal `n`) toward `target`, with
+/// t in [0, 1 − ε]: it stops short of the target, so it answers "is anything between
+/// them" and not "is the target's own surface there".
+#[inline]
+#[must_use]
+pub fn spawn_ray_to(p: Vec3, n: Vec3, target: Vec3) -> Ray {
+    let mut r = spawn_ray(p, n, target - p);
+    r.dir = target - r.origin;
+    r.t_max = 1.0 - SHADOW_EPSILON;
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn offset_moves_to_the_normal_side_at_every_scale() {
+        let n = Vec3::new(0.6, -0.8, 0.0);
+        for scale in [0.0f32, 1e-3, 1.0, 1e3, 1e5, 1e7] {
+            for sign in [-1.0f32, 1.0] {
+                let p = Vec3::new(sign * scale, 0.5 * scale, -scale);
+                let o = offset_ray_origin(p, n);
+                let moved = o - p;
+                assert!(moved.dot(n) > 0.0, "p = {p}");
+                assert_eq!(o.z, p.z, "no offset along a zero normal component");
+            }
+        }
+    }
+
+    #[test]
+    fn offset_scales_with_magnitude() {
+        let n = Vec3::Y;
+        let near = offset_ray_origin(Vec3::new(0.0, 1.0, 0.0), n).y - 1.0;
+        let far = offset_ray_origin(Vec3::new(0.0, 1e5, 0.0), n).y - 1e5;
+        assert!(far > near * 1e4);
+        assert!(near > 0.0 && near < 1e-4);
+    }
+
+    #[test]
+    fn spawned_rays_leave_on_the_side_they_point_to() {
+        let p = Vec3::new(3.0, 100.0, -7.0);
+        let n = Vec3::Y;
+        let up = spawn_ray(p, n, Vec3::new(0.2, 1.0, 0.0));
+        assert!(up.origin.y > p.y);
+        let down = spawn_ray(p, n, Vec3::new(0.2, -1.0, 0.0));
+        assert!(down.origin.y < p.y);
+        let to = spawn_ray_to(p, n, Vec3::new(3.0, 110.0, -7.0));
+        assert!(to.origin.y > p.y && to.at(to.t_max).y < 110.0);
+    }
+}

@@ -1,0 +1,346 @@
+//! Ray–triangle intersection: Möller–Trumbore and the watertight test of Woop, Benthin
+//! and Wald. Both see both faces, both reject degenerate triangles, and both return the
+//! same barycentrics: `u` weighs vertex 1 and `v` weighs vertex 2, so the hit point is
+//! (1 − u − v)·p₀ + u·p₁ + v·p₂.
+
+#![allow(
+    clippy::neg_cmp_op_on_partial_ord,
+    reason = "negated comparisons are how these kernels make NaN a miss"
+)]
+
+use crate::float::gamma;
+use crate::ray::Ray;
+use glam::{DVec3, Vec3};
+
+/// Which ray–triangle test to run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum TriangleTest {
+    /// Woop, Benthin & Wald 2013: no ray passes between triangles that share an edge.
+    #[default]
+    Watertight,
+    /// Möller & Trumbore 1997: fast, but a ray aimed at a shared edge may slip through.
+    MollerTrumbore,
+}
+
+impl TriangleTest {
+    /// The name used in scene files and on the command line.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Watertight => "watertight",
+            Self::MollerTrumbore => "moller-trumbore",
+        }
+    }
+}
+
+/// Where a ray meets a triangle: the ray parameter and the barycentrics of vertices 1 and 2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TriangleHit {
+    /// The ray parameter.
+    pub t: f32,
+    /// The barycentric weight of vertex 1.
+    pub u: f32,
+    /// The barycentric weight of vertex 2.
+    pub v: f32,
+}
+
+/// Whether the triangle has zero area in `f32` (coincident or collinear vertices) or a
+/// non-finite vertex. Both tests call this only on the hit path, where it is cheap.
+#[inline]
+#[must_use]
+pub fn is_degenerate(p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
+    let n = (p1 - p0).cross(p2 - p0);
+    !(n.length_squared() > 0.0) || !n.is_finite()
+}
+
+/// The Möller–Trumbore test (Möller & Trumbore 1997, "Fast, Minimum Storage
+/// Ray/Triangle Intersection", JGT 2(1), §2): solve o + t·d = (1 − u − v)·p₀ + u·p₁ + v·p₂
+/// by Cramer's rule with scalar triple products, no face culling.
+///
+/// The paper's absolute ε on the determinant is replaced by the exact test det = 0, and
+/// every comparison is written so that NaN means a miss.
+#[inline]
+#[must_use]
+pub fn moller_trumbore(ray: &Ray, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<TriangleHit> {
+    let e1 = p1 - p0;
+    let e2 = p2 - p0;
+    let pvec = ray.dir.cross(e2);
+    let det = e1.dot(pvec);
+    if det == 0.0 {
+        return None;
+    }
+    let inv_det = 1.0 / det;
+    let tvec = ray.origin - p0;
+    let u = tvec.dot(pvec) * inv_det;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let qvec = tvec.cross(e1);
+    let v = ray.dir.dot(qvec) * inv_det;
+    if !(v >= 0.0 && u + v <= 1.0) {
+        return None;
+    }
+    let t = e2.dot(qvec) * inv_det;
+    if !(t >= ray.t_min && t <= t_max) || is_degenerate(p0, p1, p2) {
+        return None;
+    }
+    Some(TriangleHit { t, u, v })
+}
+
+/// A ray prepared for the watertight test: the axis permutation and shear that map the
+/// ray onto the +z axis (Woop, Benthin & Wald 2013, "Watertight Ray/Triangle
+/// Intersection", JCGT 2(1), §3, fig. 5 lines 1–14).
+#[derive(Clone, Copy, Debug)]
+pub struct WatertightRay {
+    origin: Vec3,
+    kx: usize,
+    ky: usize,
+    kz: usize,
+    sx: f32,
+    sy: f32,
+    sz: f32,
+    t_min: f32,
+}
+
+impl WatertightRay {
+    /// Prepares `ray`. An invalid ray (see [`Ray::is_valid`]) gets t_min = NaN: it never hits.
+    #[inline]
+    #[must_use]
+    pub fn new(ray: &Ray) -> Self {
+        let a = ray.dir.abs();
+        // kz: the dimension where the direction is largest.
+        let kz = if a.x >= a.y && a.x >= a.z {
+            0
+        } else if a.y >= a.z {
+            1
+        } else {
+            2
+        };
+        let mut kx = if kz == 2 { 0 } else { kz + 1 };
+        let mut ky = if kx == 2 { 0 } else { kx + 1 };
+        // Swap to preserve the winding of the triangle.
+        if ray.dir[kz] < 0.0 {
+            std::mem::swap(&mut kx, &mut ky);
+        }
+        let dz = ray.dir[kz];
+        let t_min = if ray.is_valid() { ray.t_min } else { f32::NAN };
+        Self {
+            origin: ray.origin,
+            kx,
+            ky,
+            kz,
+            sx: ray.dir[kx] / dz,
+            sy: ray.dir[ky] / dz,
+            sz: 1.0 / dz,
+            t_min,
+        }
+    }
+
+    /// The watertight test (Woop et al. 2013, fig. 5): translate the vertices to the ray
+    /// origin, shear them so the ray is the +z axis, and evaluate the three 2D edge
+    /// functions at the origin; edge functions that come out exactly zero are evaluated
+    /// again in `f64`, so a ray through a shared edge is claimed by at least one of the
+    /// two triangles. Hits closer than the error bound of t are rejected as unreliable
+    /// (pbrt-v4, §6.8.7, "Robust triangle intersections").
+    #[inline]
+    #[must_use]
+    pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<TriangleHit> {
+        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
+        let a = p0 - self.origin;
+        let b = p1 - self.origin;
+        let c = p2 - self.origin;
+        let ax = a[kx] - self.sx * a[kz];
+        let ay = a[ky] - self.sy * a[kz];
+        let bx = b[kx] - self.sx * b[kz];
+        let by = b[ky] - self.sy * b[kz];
+        let cx = c[kx] - self.sx * c[kz];
+        let cy = c[ky] - self.sy * c[kz];
+
+        let mut u = cx * by - cy * bx;
+        let mut v = ax * cy - ay * cx;
+        let mut w = bx * ay - by * ax;
+        if u == 0.0 || v == 0.0 || w == 0.0 {
+            let (ax, ay, bx, by, cx, cy) = (ax as f64, ay as f64, bx as f64, by as f64, cx as f64, cy as f64);
+            u = (cx * by - cy * bx) as f32;
+            v = (ax * cy - ay * cx) as f32;
+            w = (bx * ay - by * ax) as f32;
+        }
+        // Both faces: the edge functions must not have mixed signs (NaN fails both tests).
+        let any_neg = u < 0.0 || v < 0.0 || w < 0.0;
+        let any_pos = u > 0.0 || v > 0.0 || w > 0.0;
+        if (any_neg && any_pos) || !(u.is_finite() && v.is_finite() && w.is_finite()) {
+            return None;
+        }
+        let det = u + v + w;
+        if det == 0.0 {
+            return None;
+        }
+        let az = self.sz * a[kz];
+        let bz = self.sz * b[kz];
+        let cz = self.sz * c[kz];
+        let t_scaled = u * az + v * bz + w * cz;
+        let inv_det = 1.0 / det;
+        let t = t_scaled * inv_det;
+        if !(t >= self.t_min && t <= t_max) {
+            return None;
+        }
+        // pbrt-v4 §6.8.7: the bound δt on the error of t; a hit with t ≤ δt may lie
+        // behind the origin.
+        let max_zt = az.abs().max(bz.abs()).max(cz.abs());
+        let max_xt = ax.abs().max(bx.abs()).max(cx.abs());
+        let max_yt = ay.abs().max(by.abs()).max(cy.abs());
+        let delta_z = gamma(3) * max_zt;
+        let delta_x = gamma(5) * (max_xt + max_zt);
+        let delta_y = gamma(5) * (max_yt + max_zt);
+        let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+        let max_e = u.abs().max(v.abs()).max(w.abs());
+        let delta_t = 3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+        if !(t > delta_t) || is_degenerate(p0, p1, p2) {
+            return None;
+        }
+        Some(TriangleHit { t, u: v * inv_det, v: w * inv_det })
+    }
+}
+
+/// The watertight test for one ray and one triangle; prepare the ray once with
+/// [`WatertightRay::new`] when it meets many triangles.
+#[inline]
+#[must_use]
+pub fn watertight(ray: &Ray, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<TriangleHit> {
+    WatertightRay::new(ray).intersect(p0, p1, p2, t_max)
+}
+
+/// The point (1 − u − v)·p₀ + u·p₁ + v·p₂, computed from the barycentrics rather than as
+/// o + t·d, so that its error does not grow with the length of the ray (Wächter &
+/// Binder 2019, *Ray Tracing Gems*, ch. 6, §6.2.1).
+#[inline]
+#[must_use]
+pub fn barycentric_point(p0: Vec3, p1: Vec3, p2: Vec3, u: f32, v: f32) -> Vec3 {
+    let b0 = 1.0 - u - v;
+    let p = b0 as f64 * DVec3::from(p0) + u as f64 * DVec3::from(p1) + v as f64 * DVec3::from(p2);
+    p.as_vec3()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const P0: Vec3 = Vec3::new(0.0, 0.0, 0.0);
+    const P1: Vec3 = Vec3::new(1.0, 0.0, 0.0);
+    const P2: Vec3 = Vec3::new(0.0, 1.0, 0.0);
+
+    fn both(ray: &Ray, p0: Vec3, p1: Vec3, p2: Vec3) -> [Option<TriangleHit>; 2] {
+        [moller_trumbore(ray, p0, p1, p2, ray.t_max), watertight(ray, p0, p1, p2, ray.t_max)]
+    }
+
+    #[test]
+    fn interior_hit_has_the_right_t_and_barycentrics() {
+        let r = Ray::new(Vec3::new(0.25, 0.5, -2.0), Vec3::Z);
+        for h in both(&r, P0, P1, P2) {
+            let h = h.unwrap();
+            assert!((h.t - 2.0).abs() < 1e-6);
+            assert!((h.u - 0.25).abs() < 1e-6 && (h.v - 0.5).abs() < 1e-6, "{h:?}");
+        }
+        // The same from the other side: both faces count.
+        let r = Ray::new(Vec3::new(0.25, 0.5, 3.0), -Vec3::Z);
+        for h in both(&r, P0, P1, P2) {
+            let h = h.unwrap();
+            assert!((h.t - 3.0).abs() < 1e-6 && (h.u - 0.25).abs() < 1e-6 && (h.v - 0.5).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn barycentrics_reproduce_the_hit_point() {
+        let (p0, p1, p2) = (Vec3::new(1.0, 2.0, 3.0), Vec3::new(-2.0, 0.5, 4.0), Vec3::new(0.5, -1.0, 2.0));
+        let target = 0.2 * p0 + 0.3 * p1 + 0.5 * p2;
+        let o = Vec3::new(5.0, 7.0, -3.0);
+        let r = Ray::new(o, target - o);
+        for h in both(&r, p0, p1, p2) {
+            let h = h.unwrap();
+            assert!((barycentric_point(p0, p1, p2, h.u, h.v) - target).length() < 1e-5);
+            assert!((r.at(h.t) - target).length() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn edge_and_vertex_hits() {
+        // On edge p0–p1 (v = 0), on the hypotenuse (u + v = 1) and on each vertex.
+        let targets = [Vec3::new(0.5, 0.0, 0.0), Vec3::new(0.5, 0.5, 0.0), P0, P1, P2];
+        for target in targets {
+            let r = Ray::new(target - Vec3::Z, Vec3::Z);
+            let w = watertight(&r, P0, P1, P2, f32::INFINITY);
+            assert!(w.is_some(), "watertight misses {target}");
+            let m = moller_trumbore(&r, P0, P1, P2, f32::INFINITY);
+            assert!(m.is_some(), "Möller–Trumbore misses {target}");
+        }
+    }
+
+    #[test]
+    fn just_outside_misses() {
+        let r = Ray::new(Vec3::new(0.5, -1e-4, -1.0), Vec3::Z);
+        assert_eq!(both(&r, P0, P1, P2), [None, None]);
+        let r = Ray::new(Vec3::new(0.5001, 0.5001, -1.0), Vec3::Z);
+        assert_eq!(both(&r, P0, P1, P2), [None, None]);
+    }
+
+    #[test]
+    fn parallel_rays_miss() {
+        // In the triangle's plane and above it.
+        for o in [Vec3::new(-1.0, 0.25, 0.0), Vec3::new(-1.0, 0.25, 1.0)] {
+            let r = Ray::new(o, Vec3::X);
+            assert_eq!(both(&r, P0, P1, P2), [None, None], "{o}");
+        }
+    }
+
+    #[test]
+    fn degenerate_triangles_never_hit() {
+        let r = Ray::new(Vec3::new(0.5, 0.5, -1.0), Vec3::Z);
+        let cases = [
+            (P0, P0, P0),
+            (P0, P1, P1),
+            (P0, P1, Vec3::new(2.0, 0.0, 0.0)),
+            (Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.5, 0.5, 0.0), Vec3::new(1.0, 1.0, 0.0)),
+            (Vec3::new(0.0, 0.0, -1.0), Vec3::new(1.0, 1.0, 1.0), Vec3::new(2.0, 2.0, 3.0)),
+        ];
+        for (p0, p1, p2) in cases {
+            assert_eq!(both(&r, p0, p1, p2), [None, None], "{p0} {p1} {p2}");
+            assert!(is_degenerate(p0, p1, p2));
+        }
+        let nan = Vec3::new(f32::NAN, 0.0, 0.0);
+        assert_eq!(both(&r, nan, P1, P2), [None, None]);
+    }
+
+    #[test]
+    fn triangles_behind_or_beyond_t_max_miss() {
+        let r = Ray::new(Vec3::new(0.25, 0.25, 1.0), Vec3::Z);
+        assert_eq!(both(&r, P0, P1, P2), [None, None]);
+        let r = Ray::with_interval(Vec3::new(0.25, 0.25, -1.0), Vec3::Z, 0.0, 0.999);
+        assert_eq!(both(&r, P0, P1, P2), [None, None]);
+        let r = Ray::with_interval(Vec3::new(0.25, 0.25, -1.0), Vec3::Z, 1.001, 5.0);
+        assert_eq!(both(&r, P0, P1, P2), [None, None]);
+    }
+
+    #[test]
+    fn nan_and_zero_rays_miss() {
+        for r in [Ray::new(Vec3::NAN, Vec3::Z), Ray::new(Vec3::new(0.2, 0.2, -1.0), Vec3::ZERO)] {
+            assert_eq!(both(&r, P0, P1, P2), [None, None]);
+        }
+    }
+
+    #[test]
+    fn every_dominant_axis_and_sign() {
+        // The watertight test permutes axes by the ray's largest component; check all six.
+        let tri = [Vec3::new(-1.0, -1.0, -1.0), Vec3::new(2.0, -1.0, 0.5), Vec3::new(-0.5, 2.0, 1.0)];
+        let target = (tri[0] + tri[1] + tri[2]) / 3.0;
+        for axis in 0..3 {
+            for sign in [-1.0f32, 1.0] {
+                let mut d = Vec3::new(0.1, 0.2, 0.15);
+                d[axis] = sign * 3.0;
+                let r = Ray::new(target - 2.0 * d, d);
+                let h = watertight(&r, tri[0], tri[1], tri[2], f32::INFINITY).unwrap();
+                assert!((h.t - 2.0).abs() < 1e-5);
+                assert!((h.u - 1.0 / 3.0).abs() < 1e-5 && (h.v - 1.0 / 3.0).abs() < 1e-5);
+            }
+        }
+    }
+}

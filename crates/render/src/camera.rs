@@ -1,0 +1,160 @@
+//! Cameras: pinhole perspective and orthographic.
+//!
+//! **Pixel convention.** Film coordinates (x, y) run from the top-left corner of the
+//! image, x to the right and y down, in pixel units: pixel (i, j) covers
+//! [i, i + 1) × [j, j + 1) and its centre is (i + 0.5, j + 0.5) (Heckbert 1990, "What Are
+//! the Coordinates of a Pixel?"; pbrt-v4 §5.1). The shorter image axis spans the field of
+//! view, as in pbrt.
+
+use crate::error::SceneError;
+use glam::{Vec2, Vec3};
+use whitted_geom::Ray;
+
+/// The projection of a camera.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// A pinhole: rays from the eye through the image plane.
+    Perspective {
+        /// The full field of view along the shorter image axis, in degrees.
+        fov_degrees: f32,
+    },
+    /// Parallel rays along the view direction.
+    Orthographic {
+        /// The world-space extent of the shorter image axis.
+        size: f32,
+    },
+}
+
+/// A camera at `eye` looking at `look_at` with `up` roughly up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    eye: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    projection: Projection,
+}
+
+impl Camera {
+    /// A camera; `up` need not be orthogonal to the view direction.
+    ///
+    /// # Errors
+    /// A non-finite value, `eye` equal to `look_at`, `up` parallel to the view direction,
+    /// a field of view outside (0°, 180°) or a non-positive orthographic size.
+    pub fn new(eye: Vec3, look_at: Vec3, up: Vec3, projection: Projection) -> Result<Self, SceneError> {
+        if !(eye.is_finite() && look_at.is_finite() && up.is_finite()) {
+            return Err(SceneError::Camera("eye, look_at and up must be finite".into()));
+        }
+        let forward = (look_at - eye)
+            .try_normalize()
+            .ok_or_else(|| SceneError::Camera("eye and look_at must differ".into()))?;
+        let right = forward.cross(up).try_normalize().ok_or_else(|| {
+            SceneError::Camera("up must not be zero or parallel to the view direction".into())
+        })?;
+        match projection {
+            Projection::Perspective { fov_degrees } if !(fov_degrees > 0.0 && fov_degrees < 180.0) => {
+                return Err(SceneError::Camera(format!(
+                    "field of view must be between 0 and 180 degrees, got {fov_degrees}"
+                )));
+            }
+            Projection::Orthographic { size } if !(size > 0.0 && size.is_finite()) => {
+                return Err(SceneError::Camera(format!("orthographic size must be positive, got {size}")));
+            }
+            _ => {}
+        }
+        Ok(Self { eye, forward, right, up: right.cross(forward), projection })
+    }
+
+    /// The eye point.
+    #[must_use]
+    pub fn eye(&self) -> Vec3 {
+        self.eye
+    }
+
+    /// The unit view direction.
+    #[must_use]
+    pub fn forward(&self) -> Vec3 {
+        self.forward
+    }
+
+    /// The projection.
+    #[must_use]
+    pub fn projection(&self) -> Projection {
+        self.projection
+    }
+
+    /// The camera ray through film point `film` (pixel units, see the module docs) of a
+    /// `width` × `height` image. Perspective rays have unit directions.
+    #[must_use]
+    pub fn generate_ray(&self, film: Vec2, width: u32, height: u32) -> Ray {
+        let (w, h) = (width as f32, height as f32);
+        let shorter = w.min(h);
+        // Screen coordinates: the shorter axis spans [−1, 1], y up.
+        let sx = (2.0 * film.x - w) / shorter;
+        let sy = (h - 2.0 * film.y) / shorter;
+        match self.projection {
+            Projection::Perspective { fov_degrees } => {
+                let tan_half = (0.5 * fov_degrees).to_radians().tan();
+                let dir = self.forward + self.right * (sx * tan_half) + self.up * (sy * tan_half);
+                Ray::new(self.eye, dir.normalize())
+            }
+            Projection::Orthographic { size } => {
+                let half = 0.5 * size;
+                Ray::new(self.eye + self.right * (sx * half) + self.up * (sy * half), self.forward)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cam(p: Projection) -> Camera {
+        Camera::new(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, p).unwrap()
+    }
+
+    #[test]
+    fn centre_pixel_looks_at_the_target_and_axes_are_not_mirrored() {
+        let c = cam(Projection::Perspective { fov_degrees: 90.0 });
+        let r = c.generate_ray(Vec2::new(50.0, 25.0), 100, 50);
+        assert!((r.dir - Vec3::NEG_Z).length() < 1e-6);
+        // Right of centre looks to +x, above centre to +y (camera looking down −z).
+        assert!(c.generate_ray(Vec2::new(99.0, 25.0), 100, 50).dir.x > 0.0);
+        assert!(c.generate_ray(Vec2::new(50.0, 0.0), 100, 50).dir.y > 0.0);
+    }
+
+    #[test]
+    fn field_of_view_spans_the_shorter_axis() {
+        let c = cam(Projection::Perspective { fov_degrees: 90.0 });
+        // Landscape: the top edge of the image is 45° up.
+        let top = c.generate_ray(Vec2::new(50.0, 0.0), 100, 50).dir;
+        assert!((top.y / -top.z - 1.0).abs() < 1e-5);
+        // Portrait: the left edge is 45° left.
+        let left = c.generate_ray(Vec2::new(0.0, 50.0), 50, 100).dir;
+        assert!((left.x / left.z - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn orthographic_rays_are_parallel() {
+        let c = cam(Projection::Orthographic { size: 4.0 });
+        let a = c.generate_ray(Vec2::new(0.0, 0.0), 20, 10);
+        let b = c.generate_ray(Vec2::new(20.0, 10.0), 20, 10);
+        assert_eq!(a.dir, b.dir);
+        assert!((a.origin - Vec3::new(-4.0, 2.0, 5.0)).length() < 1e-5, "{}", a.origin);
+        assert!((b.origin - Vec3::new(4.0, -2.0, 5.0)).length() < 1e-5);
+    }
+
+    #[test]
+    fn bad_cameras_are_refused() {
+        let p = Projection::Perspective { fov_degrees: 60.0 };
+        assert!(Camera::new(Vec3::ZERO, Vec3::ZERO, Vec3::Y, p).is_err());
+        assert!(Camera::new(Vec3::ZERO, Vec3::Y, Vec3::Y, p).is_err());
+        assert!(Camera::new(Vec3::NAN, Vec3::Z, Vec3::Y, p).is_err());
+        assert!(
+            Camera::new(Vec3::ZERO, Vec3::Z, Vec3::Y, Projection::Perspective { fov_degrees: 180.0 })
+                .is_err()
+        );
+        assert!(Camera::new(Vec3::ZERO, Vec3::Z, Vec3::Y, Projection::Orthographic { size: 0.0 }).is_err());
+    }
+}

@@ -1,0 +1,221 @@
+//! The Whitted integrator (Whitted 1980, "An Improved Illumination Model for Shaded
+//! Display", CACM 23(6), eq. 1): at each hit, the local Phong term for every light that a
+//! shadow ray finds unblocked, plus k_r times the radiance along the mirror direction, plus
+//! k_t times the radiance along the refracted direction, recursively up to a depth limit.
+
+use crate::light::Light;
+use crate::material::Material;
+use crate::optics::{fresnel_dielectric, reflect, refract, schlick};
+use crate::sampling::{Rng, stratified};
+use crate::scene::{Scene, SurfaceInteraction};
+use glam::Vec3;
+use std::f32::consts::PI;
+use std::ops::AddAssign;
+use whitted_accel::Accel;
+use whitted_geom::{Ray, spawn_ray, spawn_ray_to};
+
+/// Rays traced, by kind.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RayCounts {
+    /// Camera rays.
+    pub camera: u64,
+    /// Shadow rays (any-hit queries).
+    pub shadow: u64,
+    /// Mirror reflection rays.
+    pub reflection: u64,
+    /// Refraction rays.
+    pub refraction: u64,
+}
+
+impl RayCounts {
+    /// All rays.
+    #[must_use]
+    pub fn total(&self) -> u64 {
+        self.camera + self.shadow + self.reflection + self.refraction
+    }
+}
+
+impl AddAssign for RayCounts {
+    fn add_assign(&mut self, o: Self) {
+        self.camera += o.camera;
+        self.shadow += o.shadow;
+        self.reflection += o.reflection;
+        self.refraction += o.refraction;
+    }
+}
+
+/// Whitted's recursive ray tracer over one scene and one acceleration structure.
+pub struct Whitted<'a> {
+    scene: &'a Scene,
+    accel: &'a dyn Accel,
+}
+
+impl<'a> Whitted<'a> {
+    /// The integrator for `scene`, answering ray queries with `accel` (which must have
+    /// been built over `scene.primitives()`).
+    #[must_use]
+    pub fn new(scene: &'a Scene, accel: &'a dyn Accel) -> Self {
+        Self { scene, accel }
+    }
+
+    /// The radiance arriving along the camera ray `ray`.
+    pub fn radiance(&self, ray: &Ray, rng: &mut Rng, counts: &mut RayCounts) -> Vec3 {
+        counts.camera += 1;
+        self.trace(ray, 0, Vec3::ONE, rng, counts)
+    }
+
+    fn trace(&self, ray: &Ray, depth: u32, throughput: Vec3, rng: &mut Rng, counts: &mut RayCounts) -> Vec3 {
+        let settings = &self.scene.settings;
+        let Some(hit) = self.accel.closest_hit(ray) else {
+            return settings.background;
+        };
+        let si = self.scene.interaction(ray, &hit);
+        let mat = self.scene.material(si.material);
+        let d = ray.dir.normalize();
+        let wo = -d;
+        // The front face is the side the geometric normal points to.
+        let front = d.dot(si.ng) < 0.0;
+        // Both normals turned toward the viewer.
+        let (ng, ns) = if front { (si.ng, si.ns) } else { (-si.ng, -si.ns) };
+
+        let mut l = Vec3::ZERO;
+        if front {
+            l += mat.emission;
+        }
+        let kd = mat.diffuse.evaluate(si.uv, si.p);
+        l += settings.ambient * mat.ambient * kd;
+        if kd != Vec3::ZERO || mat.specular != Vec3::ZERO {
+            l += self.direct_light(&si, mat, kd, ng, ns, wo, rng, counts);
+        }
+
+        if depth < settings.max_depth {
+            l += self.secondary(&si, mat, d, front, ng, ns, depth, throughput, rng, counts);
+        }
+
+        // Beer–Lambert: a ray leaving through a back face travelled inside the medium.
+        if let Some(diel) = &mat.dielectric
+            && !front
+            && diel.absorption != Vec3::ZERO
+        {
+            let distance = hit.t * ray.dir.length();
+            l *= (-diel.absorption * distance).exp();
+        }
+        l
+    }
+
+    /// Σ over lights and their samples of the Phong term times unoccluded incident
+    /// radiance: (k_d/π + k_s·(n+2)/(2π)·max(0, r·ω_o)ⁿ)·L_i·cos θ, with r the mirror of
+    /// ω_i about the shading normal (Phong 1975, "Illumination for Computer Generated
+    /// Pictures", CACM 18(6); normalised by (n+2)/(2π) as in Lafortune & Willems 1994,
+    /// "Using the Modified Phong Reflectance Model for Physically Based Rendering").
+    #[allow(clippy::too_many_arguments)]
+    fn direct_light(
+        &self,
+        si: &SurfaceInteraction,
+        mat: &Material,
+        kd: Vec3,
+        ng: Vec3,
+        ns: Vec3,
+        wo: Vec3,
+        rng: &mut Rng,
+        counts: &mut RayCounts,
+    ) -> Vec3 {
+        let diffuse = kd / PI;
+        let spec_norm = (mat.exponent + 2.0) / (2.0 * PI);
+        let mut l = Vec3::ZERO;
+        for light in self.scene.lights() {
+            let n = light.sample_count();
+            let mut sum = Vec3::ZERO;
+            for i in 0..n {
+                let u = if matches!(light, Light::Rect { .. } | Light::Sphere { .. }) {
+                    stratified(i, n, rng.next_vec2())
+                } else {
+                    Default::default()
+                };
+                let Some(s) = light.sample(si.p, u) else { continue };
+                let cos = ns.dot(s.wi);
+                // A light below the geometric surface is blocked by the surface itself.
+                if cos <= 0.0 || ng.dot(s.wi) <= 0.0 {
+                    continue;
+                }
+                let shadow = match s.target {
+                    Some(y) => spawn_ray_to(si.p, ng, y),
+                    None => spawn_ray(si.p, ng, s.wi),
+                };
+                counts.shadow += 1;
+                if self.accel.occluded(&shadow) {
+                    continue;
+                }
+                let mut f = diffuse;
+                if mat.specular != Vec3::ZERO {
+                    let r = reflect(-s.wi, ns);
+                    f += mat.specular * (spec_norm * r.dot(wo).max(0.0).powf(mat.exponent));
+                }
+                sum += f * s.weight * cos;
+            }
+            l += sum / n as f32;
+        }
+        l
+    }
+
+    /// k_r·L(reflected) + k_t·L(refracted). For a dielectric, k_r is the exact Fresnel
+    /// reflectance and k_t = (1 − k_r)·tint; past the critical angle all is reflected.
+    #[allow(clippy::too_many_arguments)]
+    fn secondary(
+        &self,
+        si: &SurfaceInteraction,
+        mat: &Material,
+        d: Vec3,
+        front: bool,
+        ng: Vec3,
+        ns: Vec3,
+        depth: u32,
+        throughput: Vec3,
+        rng: &mut Rng,
+        counts: &mut RayCounts,
+    ) -> Vec3 {
+        let min_throughput = self.scene.settings.min_throughput;
+        let worth = |k: Vec3| (throughput * k).max_element() >= min_throughput && k.max_element() > 0.0;
+        let cos_i = ns.dot(-d).clamp(0.0, 1.0);
+        let mut l = Vec3::ZERO;
+
+        let (kr, refracted) = match &mat.dielectric {
+            Some(diel) => {
+                let (eta_i, eta_t) = if front { (1.0, diel.ior) } else { (diel.ior, 1.0) };
+                // Refract about the shading normal unless that sends the ray back out of
+                // the geometric surface; then about the geometric normal.
+                let t = refract(d, ns, eta_i / eta_t)
+                    .filter(|t| t.dot(ng) < 0.0)
+                    .or_else(|| refract(d, ng, eta_i / eta_t));
+                match t {
+                    Some(t) => {
+                        let f = fresnel_dielectric(cos_i, eta_i, eta_t);
+                        (Vec3::splat(f), Some((t, (1.0 - f) * diel.transmit)))
+                    }
+                    None => (Vec3::ONE, None),
+                }
+            }
+            None => match mat.mirror_fresnel {
+                crate::material::MirrorFresnel::None => (mat.mirror, None),
+                crate::material::MirrorFresnel::Schlick => (schlick(mat.mirror, cos_i), None),
+            },
+        };
+
+        if worth(kr) {
+            let mut r = reflect(d, ns);
+            if r.dot(ng) <= 0.0 {
+                r = reflect(d, ng);
+            }
+            counts.reflection += 1;
+            l += kr * self.trace(&spawn_ray(si.p, ng, r), depth + 1, throughput * kr, rng, counts);
+        }
+        if let Some((t, kt)) = refracted
+            && worth(kt)
+        {
+            counts.refraction += 1;
+            l +=
+                kt * self.trace(&spawn_ray(si.p, ng, t.normalize()), depth + 1, throughput * kt, rng, counts);
+        }
+        l
+    }
+}

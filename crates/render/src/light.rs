@@ -1,0 +1,321 @@
+//! Lights: point, directional, spot, and area lights (rectangles and spheres) sampled
+//! with several shadow rays for soft shadows.
+
+use crate::error::SceneError;
+use crate::sampling::uniform_cone;
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+use whitted_geom::{Ray, Sphere};
+
+/// A light source. Intensities are in radiometric units: a point light of intensity I
+/// delivers irradiance I·cos θ / d² at distance d.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Light {
+    /// Emits `intensity` equally in all directions from `position`.
+    Point {
+        /// Where it is.
+        position: Vec3,
+        /// Radiant intensity per colour channel.
+        intensity: Vec3,
+    },
+    /// Parallel light arriving from infinitely far away, like the sun.
+    Directional {
+        /// The unit direction the light travels in.
+        direction: Vec3,
+        /// Irradiance on a surface facing the light.
+        irradiance: Vec3,
+    },
+    /// A point light restricted to a cone, with a smooth falloff at its edge.
+    Spot {
+        /// Where it is.
+        position: Vec3,
+        /// The unit direction of the cone's axis.
+        direction: Vec3,
+        /// Intensity on the axis.
+        intensity: Vec3,
+        /// cos of the cone's half-angle: no light outside it.
+        cos_cone: f32,
+        /// cos of the half-angle where the falloff starts: full intensity inside it.
+        cos_falloff_start: f32,
+    },
+    /// A parallelogram `corner + s·edge_u + t·edge_v`, s, t ∈ [0, 1], emitting `radiance`
+    /// from the side edge_u × edge_v points to.
+    Rect {
+        /// One corner.
+        corner: Vec3,
+        /// The first edge from the corner.
+        edge_u: Vec3,
+        /// The second edge from the corner.
+        edge_v: Vec3,
+        /// Emitted radiance.
+        radiance: Vec3,
+        /// Shadow rays per shading point.
+        samples: u32,
+    },
+    /// A sphere emitting `radiance` outward from its whole surface.
+    Sphere {
+        /// The emitting sphere.
+        sphere: Sphere,
+        /// Emitted radiance.
+        radiance: Vec3,
+        /// Shadow rays per shading point.
+        samples: u32,
+    },
+}
+
+/// One sampled connection from a shading point to a light.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSample {
+    /// The unit direction from the shading point toward the light.
+    pub wi: Vec3,
+    /// The point on the light the shadow ray ends at, or `None` for a light at infinity.
+    pub target: Option<Vec3>,
+    /// Incident radiance divided by the sample's density: multiplied by the BRDF and
+    /// cos θ at the receiver, it is this sample's estimate of reflected radiance.
+    pub weight: Vec3,
+}
+
+/// The smooth falloff of a spot light between the inner and outer cones (pbrt-v4 §12.2.1:
+/// a smoothstep in cos θ).
+fn smoothstep(x: f32, a: f32, b: f32) -> f32 {
+    if a == b {
+        return if x < a { 0.0 } else { 1.0 };
+    }
+    let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+fn check(what: &str, ok: bool, detail: impl std::fmt::Display) -> Result<(), SceneError> {
+    if ok { Ok(()) } else { Err(SceneError::Light(format!("{what} {detail}"))) }
+}
+
+fn is_colour(c: Vec3) -> bool {
+    c.is_finite() && c.min_element() >= 0.0
+}
+
+impl Light {
+    /// Checks that positions are finite, directions non-zero, colours non-negative, and
+    /// sizes and sample counts positive.
+    ///
+    /// # Errors
+    /// The first bad value.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        match self {
+            Self::Point { position, intensity } => {
+                check("point light position must be finite, got", position.is_finite(), position)?;
+                check(
+                    "point light intensity must be finite and non-negative, got",
+                    is_colour(*intensity),
+                    intensity,
+                )
+            }
+            Self::Directional { direction, irradiance } => {
+                check("directional light direction must be unit, got", direction.is_normalized(), direction)?;
+                check(
+                    "directional light irradiance must be non-negative, got",
+                    is_colour(*irradiance),
+                    irradiance,
+                )
+            }
+            Self::Spot { position, direction, intensity, cos_cone, cos_falloff_start } => {
+                check("spot light position must be finite, got", position.is_finite(), position)?;
+                check("spot light direction must be unit, got", direction.is_normalized(), direction)?;
+                check("spot light intensity must be non-negative, got", is_colour(*intensity), intensity)?;
+                check(
+                    "spot light angles must satisfy 0 ≤ falloff start ≤ cone < 180°, got cos values",
+                    cos_cone.is_finite() && cos_falloff_start.is_finite() && cos_falloff_start >= cos_cone,
+                    format!("{cos_falloff_start}, {cos_cone}"),
+                )
+            }
+            Self::Rect { corner, edge_u, edge_v, radiance, samples } => {
+                check("rect light corner must be finite, got", corner.is_finite(), corner)?;
+                let n = edge_u.cross(*edge_v);
+                check(
+                    "rect light edges must be finite and span an area, got",
+                    n.is_finite() && n != Vec3::ZERO,
+                    format!("{edge_u}, {edge_v}"),
+                )?;
+                check("rect light radiance must be non-negative, got", is_colour(*radiance), radiance)?;
+                check("rect light samples must be at least 1, got", *samples >= 1, samples)
+            }
+            Self::Sphere { sphere, radiance, samples } => {
+                check(
+                    "sphere light must have a finite centre and positive radius, got",
+                    sphere.is_valid(),
+                    sphere.radius,
+                )?;
+                check("sphere light radiance must be non-negative, got", is_colour(*radiance), radiance)?;
+                check("sphere light samples must be at least 1, got", *samples >= 1, samples)
+            }
+        }
+    }
+
+    /// Shadow rays per shading point: 1 for point, directional and spot lights.
+    #[must_use]
+    pub fn sample_count(&self) -> u32 {
+        match self {
+            Self::Rect { samples, .. } | Self::Sphere { samples, .. } => *samples,
+            _ => 1,
+        }
+    }
+
+    /// Samples the light as seen from `p`, with `u` ∈ [0, 1)² (ignored by delta lights).
+    /// `None` when the light sends nothing toward `p`.
+    #[must_use]
+    pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
+        match *self {
+            Self::Point { position, intensity } => {
+                let to = position - p;
+                let d2 = to.length_squared();
+                let wi = to.try_normalize()?;
+                Some(LightSample { wi, target: Some(position), weight: intensity / d2 })
+            }
+            Self::Directional { direction, irradiance } => {
+                Some(LightSample { wi: -direction, target: None, weight: irradiance })
+            }
+            Self::Spot { position, direction, intensity, cos_cone, cos_falloff_start } => {
+                let to = position - p;
+                let d2 = to.length_squared();
+                let wi = to.try_normalize()?;
+                let falloff = smoothstep((-wi).dot(direction), cos_cone, cos_falloff_start);
+                (falloff > 0.0).then(|| LightSample {
+                    wi,
+                    target: Some(position),
+                    weight: intensity * falloff / d2,
+                })
+            }
+            Self::Rect { corner, edge_u, edge_v, radiance, .. } => {
+                // Uniform in area: density 1/A, converted to solid angle by cos θ_l / d².
+                let y = corner + u.x * edge_u + u.y * edge_v;
+                let n_area = edge_u.cross(edge_v);
+                let area = n_area.length();
+                let to = y - p;
+                let d2 = to.length_squared();
+                let wi = to.try_normalize()?;
+                let cos_l = -wi.dot(n_area / area);
+                (cos_l > 0.0).then(|| LightSample {
+                    wi,
+                    target: Some(y),
+                    weight: radiance * (cos_l * area / d2),
+                })
+            }
+            Self::Sphere { sphere, radiance, .. } => sample_sphere_light(&sphere, radiance, p, u),
+        }
+    }
+}
+
+/// Samples the cone of directions from `p` that the sphere subtends, uniformly in solid
+/// angle (pbrt-v4 §6.2.4, "Sampling Spheres"): cos θmax = √(1 − R²/d²), density
+/// 1/(2π(1 − cos θmax)). 1 − cos θmax is computed as sin²θmax/(1 + cos θmax), which keeps
+/// its digits for distant, small spheres.
+fn sample_sphere_light(sphere: &Sphere, radiance: Vec3, p: Vec3, u: Vec2) -> Option<LightSample> {
+    let to_centre = sphere.center - p;
+    let d2 = to_centre.length_squared();
+    let r2 = sphere.radius * sphere.radius;
+    if d2 <= r2 {
+        // Inside the emitter: it surrounds the point, light from every direction.
+        return None;
+    }
+    let axis = to_centre / d2.sqrt();
+    let sin2_max = r2 / d2;
+    let cos_max = (1.0 - sin2_max).max(0.0).sqrt();
+    let one_minus_cos = sin2_max / (1.0 + cos_max);
+    let wi = uniform_cone(axis, cos_max, u);
+    // Where the sampled direction meets the sphere; for a grazing sample that rounding
+    // pushed just outside, fall back to the closest point of the ray to the centre.
+    let ray = Ray::new(p, wi);
+    let t = sphere.intersect(&ray, f32::INFINITY).map_or_else(|| to_centre.dot(wi), |h| h.t);
+    let target = sphere.surface_point(&ray, t).0;
+    let pdf = 1.0 / (2.0 * PI * one_minus_cos);
+    Some(LightSample { wi, target: Some(target), weight: radiance / pdf })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::Rng;
+
+    #[test]
+    fn point_light_falls_off_with_the_square_of_distance() {
+        let l = Light::Point { position: Vec3::new(0.0, 2.0, 0.0), intensity: Vec3::splat(8.0) };
+        let s = l.sample(Vec3::ZERO, Vec2::ZERO).unwrap();
+        assert_eq!(s.weight, Vec3::splat(2.0));
+        assert_eq!(s.wi, Vec3::Y);
+    }
+
+    #[test]
+    fn spot_light_is_dark_outside_its_cone() {
+        let l = Light::Spot {
+            position: Vec3::new(0.0, 1.0, 0.0),
+            direction: Vec3::NEG_Y,
+            intensity: Vec3::ONE,
+            cos_cone: 30f32.to_radians().cos(),
+            cos_falloff_start: 20f32.to_radians().cos(),
+        };
+        l.validate().unwrap();
+        assert_eq!(l.sample(Vec3::ZERO, Vec2::ZERO).unwrap().weight, Vec3::ONE);
+        assert!(l.sample(Vec3::new(5.0, 0.0, 0.0), Vec2::ZERO).is_none());
+    }
+
+    /// Monte Carlo estimates of the irradiance at a point below an area light agree with
+    /// the closed forms.
+    #[test]
+    fn area_light_estimates_converge_to_closed_forms() {
+        let mut rng = Rng::new(7, 1);
+        let n = 200_000;
+        let p = Vec3::ZERO;
+        let normal = Vec3::Y;
+        let estimate = |l: &Light, rng: &mut Rng| -> f32 {
+            (0..n)
+                .filter_map(|_| l.sample(p, rng.next_vec2()))
+                .map(|s| s.weight.x * s.wi.dot(normal).max(0.0))
+                .sum::<f32>()
+                / n as f32
+        };
+        // A sphere of radius R at height h: E = π·L·(R/h)² (pbrt-v4 §4.4.1).
+        let sphere = Light::Sphere {
+            sphere: Sphere::new(Vec3::new(0.0, 4.0, 0.0), 1.0),
+            radiance: Vec3::ONE,
+            samples: 1,
+        };
+        let e = estimate(&sphere, &mut rng);
+        let exact = PI / 16.0;
+        assert!((e - exact).abs() < exact * 0.01, "{e} vs {exact}");
+        // A tiny square at height h facing down approaches a point source: E ≈ L·A/h².
+        let rect = Light::Rect {
+            corner: Vec3::new(-0.01, 2.0, -0.01),
+            edge_u: Vec3::new(0.02, 0.0, 0.0),
+            edge_v: Vec3::new(0.0, 0.0, 0.02),
+            radiance: Vec3::ONE,
+            samples: 1,
+        };
+        let e = estimate(&rect, &mut rng);
+        let exact = 0.02 * 0.02 / 4.0;
+        assert!((e - exact).abs() < exact * 0.01, "{e} vs {exact}");
+        // Facing away: one-sided emission sends nothing down.
+        let away = Light::Rect {
+            corner: Vec3::new(-0.01, 2.0, -0.01),
+            edge_u: Vec3::new(0.0, 0.0, 0.02),
+            edge_v: Vec3::new(0.02, 0.0, 0.0),
+            radiance: Vec3::ONE,
+            samples: 1,
+        };
+        assert_eq!(estimate(&away, &mut rng), 0.0);
+    }
+
+    #[test]
+    fn bad_lights_are_refused() {
+        assert!(Light::Point { position: Vec3::NAN, intensity: Vec3::ONE }.validate().is_err());
+        assert!(Light::Directional { direction: Vec3::ZERO, irradiance: Vec3::ONE }.validate().is_err());
+        let flat = Light::Rect {
+            corner: Vec3::ZERO,
+            edge_u: Vec3::X,
+            edge_v: Vec3::X,
+            radiance: Vec3::ONE,
+            samples: 4,
+        };
+        assert!(flat.validate().is_err());
+        let none = Light::Sphere { sphere: Sphere::new(Vec3::ZERO, 1.0), radiance: Vec3::ONE, samples: 0 };
+        assert!(none.validate().is_err());
+    }
+}

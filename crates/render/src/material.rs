@@ -1,0 +1,195 @@
+//! Whitted's surface model: Phong shading plus mirror reflection and dielectric refraction.
+
+use crate::error::SceneError;
+use crate::texture::Texture;
+use glam::Vec3;
+
+/// The index of a material in a scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct MaterialId(pub u32);
+
+/// How the mirror reflectance varies with the angle of incidence.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MirrorFresnel {
+    /// The same reflectance at every angle (Whitted's k_r).
+    #[default]
+    None,
+    /// Schlick's approximation with the reflectance as F₀: a tinted metal that turns
+    /// white at grazing angles.
+    Schlick,
+}
+
+/// A transparent interface with an index of refraction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dielectric {
+    /// The index of refraction inside (outside is 1, vacuum).
+    pub ior: f32,
+    /// A tint applied to the refracted light.
+    pub transmit: Vec3,
+    /// Beer–Lambert absorption coefficient per unit distance travelled inside, per channel.
+    pub absorption: Vec3,
+}
+
+/// A surface: the Phong terms of Whitted's shading model (ambient, diffuse, specular with
+/// an exponent), mirror reflectance, an optional dielectric, and emission.
+///
+/// Radiance leaving a point toward the viewer is (see `integrator.rs`)
+/// L = L_e + k_a·k_d·L_ambient + Σ_lights (k_d/π + k_s·(n+2)/(2π)·cos^n α)·L_i·cos θ
+///   + k_r·L(reflected) + k_t·L(refracted).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// The material's name, for messages.
+    pub name: String,
+    /// k_a: the fraction of the scene's ambient light reflected, relative to the diffuse colour.
+    pub ambient: Vec3,
+    /// k_d: the diffuse colour.
+    pub diffuse: Texture,
+    /// k_s: the specular (highlight) colour.
+    pub specular: Vec3,
+    /// n: the Phong exponent; larger is a smaller, sharper highlight.
+    pub exponent: f32,
+    /// k_r: the mirror reflectance (ignored for a dielectric, whose Fresnel term decides).
+    pub mirror: Vec3,
+    /// Whether `mirror` is F₀ of Schlick's approximation.
+    pub mirror_fresnel: MirrorFresnel,
+    /// A transparent interface, if any.
+    pub dielectric: Option<Dielectric>,
+    /// Emitted radiance, from the front face.
+    pub emission: Vec3,
+}
+
+impl Default for Material {
+    /// Matte light grey.
+    fn default() -> Self {
+        Self {
+            name: "default".into(),
+            ambient: Vec3::ONE,
+            diffuse: Texture::Constant(Vec3::splat(0.7)),
+            specular: Vec3::ZERO,
+            exponent: 1.0,
+            mirror: Vec3::ZERO,
+            mirror_fresnel: MirrorFresnel::None,
+            dielectric: None,
+            emission: Vec3::ZERO,
+        }
+    }
+}
+
+fn check_colour(name: &str, what: &str, c: Vec3) -> Result<(), SceneError> {
+    if c.is_finite() && c.min_element() >= 0.0 {
+        Ok(())
+    } else {
+        Err(SceneError::Material(format!("{name}: {what} must be finite and non-negative, got {c}")))
+    }
+}
+
+impl Material {
+    /// A matte material of colour `kd`.
+    #[must_use]
+    pub fn matte(name: &str, kd: Vec3) -> Self {
+        Self { name: name.into(), diffuse: Texture::Constant(kd), ..Self::default() }
+    }
+
+    /// A perfect mirror with reflectance `kr`.
+    #[must_use]
+    pub fn mirror(name: &str, kr: Vec3) -> Self {
+        Self {
+            name: name.into(),
+            diffuse: Texture::Constant(Vec3::ZERO),
+            specular: Vec3::ONE,
+            exponent: 200.0,
+            mirror: kr,
+            ..Self::default()
+        }
+    }
+
+    /// Clear glass of index `ior` with a sharp highlight.
+    #[must_use]
+    pub fn glass(name: &str, ior: f32) -> Self {
+        Self {
+            name: name.into(),
+            ambient: Vec3::ZERO,
+            diffuse: Texture::Constant(Vec3::ZERO),
+            specular: Vec3::ONE,
+            exponent: 300.0,
+            dielectric: Some(Dielectric { ior, transmit: Vec3::ONE, absorption: Vec3::ZERO }),
+            ..Self::default()
+        }
+    }
+
+    /// A material that only emits `radiance`.
+    #[must_use]
+    pub fn emitter(name: &str, radiance: Vec3) -> Self {
+        Self {
+            name: name.into(),
+            ambient: Vec3::ZERO,
+            diffuse: Texture::Constant(Vec3::ZERO),
+            emission: radiance,
+            ..Self::default()
+        }
+    }
+
+    /// Checks that every coefficient is finite and non-negative and the index positive.
+    ///
+    /// # Errors
+    /// The first value out of range, naming the material.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        let n = &self.name;
+        check_colour(n, "ambient", self.ambient)?;
+        check_colour(n, "specular", self.specular)?;
+        check_colour(n, "mirror", self.mirror)?;
+        check_colour(n, "emission", self.emission)?;
+        match &self.diffuse {
+            Texture::Constant(c) => check_colour(n, "diffuse", *c)?,
+            Texture::Checker { even, odd, scale, .. } => {
+                check_colour(n, "checker colour", *even)?;
+                check_colour(n, "checker colour", *odd)?;
+                if !(scale.is_finite() && *scale > 0.0) {
+                    return Err(SceneError::Material(format!(
+                        "{n}: checker scale must be positive, got {scale}"
+                    )));
+                }
+            }
+            Texture::Image { tint, scale, .. } => {
+                check_colour(n, "texture tint", *tint)?;
+                if !(scale.is_finite() && scale.min_element() > 0.0) {
+                    return Err(SceneError::Material(format!(
+                        "{n}: texture scale must be positive, got {scale}"
+                    )));
+                }
+            }
+        }
+        if !(self.exponent.is_finite() && self.exponent >= 0.0) {
+            return Err(SceneError::Material(format!(
+                "{n}: exponent must be finite and ≥ 0, got {}",
+                self.exponent
+            )));
+        }
+        if let Some(d) = &self.dielectric {
+            if !(d.ior.is_finite() && d.ior > 0.0) {
+                return Err(SceneError::Material(format!("{n}: ior must be positive, got {}", d.ior)));
+            }
+            check_colour(n, "transmit", d.transmit)?;
+            check_colour(n, "absorption", d.absorption)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_are_valid_and_bad_values_are_named() {
+        for m in [Material::default(), Material::mirror("m", Vec3::ONE), Material::glass("g", 1.5)] {
+            m.validate().unwrap();
+        }
+        let bad = Material { exponent: f32::NAN, ..Material::matte("wall", Vec3::ONE) };
+        assert!(bad.validate().unwrap_err().to_string().contains("wall: exponent"));
+        let bad = Material::glass("g", -1.0);
+        assert!(bad.validate().is_err());
+        let bad = Material::matte("neg", Vec3::new(0.5, -0.1, 0.0));
+        assert!(bad.validate().is_err());
+    }
+}

@@ -1,0 +1,431 @@
+//! The scene model: camera, film, settings, materials, lights and geometry, and the
+//! surface data of a hit.
+
+use crate::camera::{Camera, Projection};
+use crate::error::SceneError;
+use crate::film::FilmSettings;
+use crate::light::Light;
+use crate::material::{Material, MaterialId};
+use crate::mesh::Mesh;
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+use std::sync::Arc;
+use whitted_accel::{AccelKind, Hit, PrimitiveSet};
+use whitted_geom::triangle::barycentric_point;
+use whitted_geom::{Ray, Sphere, TriangleTest};
+
+/// The largest recursion depth accepted.
+pub const MAX_DEPTH_LIMIT: u32 = 64;
+
+/// How the integrator runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// The deepest chain of reflection and refraction rays (the camera ray is depth 0).
+    pub max_depth: u32,
+    /// A secondary ray is not traced when its contribution to the pixel, the product of
+    /// all reflectances along its path, is below this in every channel.
+    pub min_throughput: f32,
+    /// Radiance of rays that hit nothing.
+    pub background: Vec3,
+    /// Ambient radiance, reflected by k_a·k_d everywhere, shadowed or not.
+    pub ambient: Vec3,
+    /// The acceleration structure to build.
+    pub accel: AccelKind,
+    /// The ray–triangle test.
+    pub triangle_test: TriangleTest,
+    /// Seeds every random stream of the render.
+    pub seed: u64,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        Self {
+            max_depth: 5,
+            min_throughput: 1e-3,
+            background: Vec3::ZERO,
+            ambient: Vec3::ZERO,
+            accel: AccelKind::Brute,
+            triangle_test: TriangleTest::Watertight,
+            seed: 0,
+        }
+    }
+}
+
+impl RenderSettings {
+    /// Checks depth, cut-off and colours.
+    ///
+    /// # Errors
+    /// A value out of range.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if self.max_depth > MAX_DEPTH_LIMIT {
+            return Err(SceneError::Geometry(format!(
+                "max depth must be at most {MAX_DEPTH_LIMIT}, got {}",
+                self.max_depth
+            )));
+        }
+        if !(self.min_throughput.is_finite() && self.min_throughput >= 0.0) {
+            return Err(SceneError::Geometry(format!(
+                "min throughput must be finite and non-negative, got {}",
+                self.min_throughput
+            )));
+        }
+        for (what, c) in [("background", self.background), ("ambient", self.ambient)] {
+            if !(c.is_finite() && c.min_element() >= 0.0) {
+                return Err(SceneError::Geometry(format!("{what} must be finite and non-negative, got {c}")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Everything needed to render an image. Build one with [`SceneBuilder`].
+#[derive(Clone, Debug)]
+pub struct Scene {
+    /// The camera.
+    pub camera: Camera,
+    /// Image size and sampling.
+    pub film: FilmSettings,
+    /// Integrator settings.
+    pub settings: RenderSettings,
+    lights: Vec<Light>,
+    materials: Vec<Material>,
+    meshes: Vec<Mesh>,
+    mesh_first_triangle: Vec<u32>,
+    sphere_materials: Vec<MaterialId>,
+    prims: Arc<PrimitiveSet>,
+}
+
+/// The surface data of the hit the integrator keeps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceInteraction {
+    /// The hit point, on the surface (from barycentrics or re-projected onto the sphere).
+    pub p: Vec3,
+    /// The unit geometric normal, on the front side of the surface (for a mesh with vertex
+    /// normals, the side the shading normal is on).
+    pub ng: Vec3,
+    /// The unit shading normal, on the same side as `ng`.
+    pub ns: Vec3,
+    /// Texture coordinates.
+    pub uv: Vec2,
+    /// The material.
+    pub material: MaterialId,
+    /// The primitive id.
+    pub prim: u32,
+}
+
+impl Scene {
+    /// The lights.
+    #[must_use]
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    /// The materials, indexed by [`MaterialId`].
+    #[must_use]
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// The material `id`.
+    #[must_use]
+    pub fn material(&self, id: MaterialId) -> &Material {
+        &self.materials[id.0 as usize]
+    }
+
+    /// The meshes, in primitive-id order.
+    #[must_use]
+    pub fn meshes(&self) -> &[Mesh] {
+        &self.meshes
+    }
+
+    /// The primitive set the acceleration structures are built over.
+    #[must_use]
+    pub fn primitives(&self) -> &Arc<PrimitiveSet> {
+        &self.prims
+    }
+
+    /// The surface data for `hit` of `ray`.
+    #[must_use]
+    pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        let nt = self.prims.triangle_count() as u32;
+        if hit.prim < nt {
+            let mesh_index = self.mesh_first_triangle.partition_point(|&first| first <= hit.prim) - 1;
+            let mesh = &self.meshes[mesh_index];
+            let local = (hit.prim - self.mesh_first_triangle[mesh_index]) as usize;
+            let [i0, i1, i2] = mesh.indices[local].map(|i| i as usize);
+            let [p0, p1, p2] = self.prims.triangle(hit.prim);
+            let (u, v) = (hit.u, hit.v);
+            let w = 1.0 - u - v;
+            let p = barycentric_point(p0, p1, p2, u, v);
+            let mut ng = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+            let ns = if mesh.normals.is_empty() {
+                ng
+            } else {
+                let n = w * mesh.normals[i0] + u * mesh.normals[i1] + v * mesh.normals[i2];
+                let n = n.try_normalize().unwrap_or(ng);
+                // Vertex normals decide which side is the front (pbrt-v4 §6.5.3).
+                if ng.dot(n) < 0.0 {
+                    ng = -ng;
+                }
+                n
+            };
+            let uv = if mesh.uvs.is_empty() {
+                Vec2::new(u, v)
+            } else {
+                w * mesh.uvs[i0] + u * mesh.uvs[i1] + v * mesh.uvs[i2]
+            };
+            SurfaceInteraction { p, ng, ns, uv, material: mesh.material(local), prim: hit.prim }
+        } else {
+            let index = hit.prim - nt;
+            let sphere = self.prims.sphere(index);
+            let (p, n) = sphere.surface_point(ray, hit.t);
+            // u around the y axis, v from the bottom pole (0) to the top (1).
+            let uv = Vec2::new(0.5 + n.x.atan2(n.z) / (2.0 * PI), 0.5 + n.y.clamp(-1.0, 1.0).asin() / PI);
+            SurfaceInteraction {
+                p,
+                ng: n,
+                ns: n,
+                uv,
+                material: self.sphere_materials[index as usize],
+                prim: hit.prim,
+            }
+        }
+    }
+}
+
+/// Assembles a [`Scene`] piece by piece.
+///
+/// ```
+/// use whitted_render::{Light, Material, SceneBuilder};
+/// use whitted_geom::{Sphere, Vec3};
+///
+/// let mut b = SceneBuilder::new();
+/// let glass = b.add_material(Material::glass("glass", 1.5));
+/// b.add_sphere(Sphere::new(Vec3::ZERO, 1.0), glass).unwrap();
+/// b.add_light(Light::Point { position: Vec3::new(0.0, 5.0, 5.0), intensity: Vec3::splat(50.0) }).unwrap();
+/// let scene = b.build().unwrap();
+/// assert_eq!(scene.primitives().len(), 1);
+/// ```
+#[derive(Clone, Debug)]
+pub struct SceneBuilder {
+    camera: Camera,
+    /// Image size and sampling.
+    pub film: FilmSettings,
+    /// Integrator settings.
+    pub settings: RenderSettings,
+    lights: Vec<Light>,
+    materials: Vec<Material>,
+    meshes: Vec<Mesh>,
+    spheres: Vec<(Sphere, MaterialId)>,
+}
+
+impl Default for SceneBuilder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl SceneBuilder {
+    /// An empty scene seen by a camera at (0, 0, 5) looking at the origin with a 45° field of view.
+    #[must_use]
+    pub fn new() -> Self {
+        let camera = Camera::new(
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::ZERO,
+            Vec3::Y,
+            Projection::Perspective { fov_degrees: 45.0 },
+        );
+        Self {
+            camera: camera.unwrap_or_else(|_| unreachable!("the default camera is valid")),
+            film: FilmSettings::default(),
+            settings: RenderSettings::default(),
+            lights: Vec::new(),
+            materials: Vec::new(),
+            meshes: Vec::new(),
+            spheres: Vec::new(),
+        }
+    }
+
+    /// Sets the camera.
+    pub fn set_camera(&mut self, camera: Camera) {
+        self.camera = camera;
+    }
+
+    /// Adds a material and returns its id.
+    pub fn add_material(&mut self, material: Material) -> MaterialId {
+        self.materials.push(material);
+        MaterialId(self.materials.len() as u32 - 1)
+    }
+
+    /// The materials added so far.
+    #[must_use]
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    fn check_material(&self, id: MaterialId) -> Result<(), SceneError> {
+        if (id.0 as usize) < self.materials.len() {
+            Ok(())
+        } else {
+            Err(SceneError::Material(format!("material id {} is not defined", id.0)))
+        }
+    }
+
+    /// Adds a mesh.
+    ///
+    /// # Errors
+    /// An inconsistent mesh or an unknown material id.
+    pub fn add_mesh(&mut self, mesh: Mesh) -> Result<(), SceneError> {
+        mesh.validate()?;
+        for &m in &mesh.materials {
+            self.check_material(m)?;
+        }
+        self.meshes.push(mesh);
+        Ok(())
+    }
+
+    /// Adds a sphere.
+    ///
+    /// # Errors
+    /// An unknown material id. (A sphere with a non-finite centre or radius is kept and
+    /// dropped by the acceleration structures, which count it.)
+    pub fn add_sphere(&mut self, sphere: Sphere, material: MaterialId) -> Result<(), SceneError> {
+        self.check_material(material)?;
+        self.spheres.push((sphere, material));
+        Ok(())
+    }
+
+    /// Adds a light that has no geometry of its own (area lights are invisible this way;
+    /// see [`SceneBuilder::add_visible_area_light`]).
+    ///
+    /// # Errors
+    /// A light with values out of range.
+    pub fn add_light(&mut self, light: Light) -> Result<(), SceneError> {
+        light.validate()?;
+        self.lights.push(light);
+        Ok(())
+    }
+
+    /// Adds an area light together with an emitting surface where it is, so the light is
+    /// seen by camera rays and in mirrors. Other lights are the same as
+    /// [`SceneBuilder::add_light`].
+    ///
+    /// # Errors
+    /// A light with values out of range.
+    pub fn add_visible_area_light(&mut self, light: Light) -> Result<(), SceneError> {
+        light.validate()?;
+        match &light {
+            Light::Rect { corner, edge_u, edge_v, radiance, .. } => {
+                let m = self.add_material(Material::emitter("area light", *radiance));
+                self.meshes.push(Mesh::quad(*corner, *edge_u, *edge_v, m));
+            }
+            Light::Sphere { sphere, radiance, .. } => {
+                let m = self.add_material(Material::emitter("area light", *radiance));
+                self.spheres.push((*sphere, m));
+            }
+            _ => {}
+        }
+        self.lights.push(light);
+        Ok(())
+    }
+
+    /// Validates everything and builds the primitive set: the triangles of all meshes in
+    /// the order they were added, then the spheres.
+    ///
+    /// # Errors
+    /// The first problem found.
+    pub fn build(self) -> Result<Scene, SceneError> {
+        self.film.validate()?;
+        self.settings.validate()?;
+        for m in &self.materials {
+            m.validate()?;
+        }
+        let mut prims = PrimitiveSet::new(self.settings.triangle_test);
+        let mut mesh_first_triangle = Vec::with_capacity(self.meshes.len());
+        for mesh in &self.meshes {
+            let ids = prims.add_mesh(&mesh.positions, &mesh.indices)?;
+            mesh_first_triangle.push(ids.start);
+        }
+        let mut sphere_materials = Vec::with_capacity(self.spheres.len());
+        for (s, m) in &self.spheres {
+            prims.add_sphere(*s)?;
+            sphere_materials.push(*m);
+        }
+        Ok(Scene {
+            camera: self.camera,
+            film: self.film,
+            settings: self.settings,
+            lights: self.lights,
+            materials: self.materials,
+            meshes: self.meshes,
+            mesh_first_triangle,
+            sphere_materials,
+            prims: Arc::new(prims),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use whitted_accel::{Accel, BruteForce};
+
+    fn two_meshes_and_a_sphere() -> Scene {
+        let mut b = SceneBuilder::new();
+        let red = b.add_material(Material::matte("red", Vec3::X));
+        let green = b.add_material(Material::matte("green", Vec3::Y));
+        b.add_mesh(Mesh::quad(
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 2.0, 0.0),
+            red,
+        ))
+        .unwrap();
+        let mut m = Mesh::quad(
+            Vec3::new(-1.0, -1.0, -2.0),
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 2.0, 0.0),
+            green,
+        );
+        m.normals = vec![Vec3::NEG_Z; 4];
+        b.add_mesh(m).unwrap();
+        b.add_sphere(Sphere::new(Vec3::new(0.0, 0.0, -10.0), 1.0), green).unwrap();
+        b.build().unwrap()
+    }
+
+    #[test]
+    fn interactions_find_their_mesh_material_and_uv() {
+        let s = two_meshes_and_a_sphere();
+        let accel = BruteForce::new(s.primitives().clone());
+        let r = Ray::new(Vec3::new(0.5, 0.5, 5.0), Vec3::NEG_Z);
+        let hit = accel.closest_hit(&r).unwrap();
+        let si = s.interaction(&r, &hit);
+        assert_eq!(si.material, MaterialId(0));
+        assert!((si.p - Vec3::new(0.5, 0.5, 0.0)).length() < 1e-6);
+        assert!((si.uv - Vec2::new(0.75, 0.75)).length() < 1e-6, "{}", si.uv);
+        assert_eq!(si.ng, Vec3::Z);
+
+        // Second mesh: the vertex normals face −z, so the front face is −z.
+        let r = Ray::with_interval(Vec3::new(0.5, 0.5, 5.0), Vec3::NEG_Z, 5.5, f32::INFINITY);
+        let si = s.interaction(&r, &accel.closest_hit(&r).unwrap());
+        assert_eq!((si.material, si.ng, si.ns), (MaterialId(1), Vec3::NEG_Z, Vec3::NEG_Z));
+
+        // The sphere comes after all triangles.
+        let r = Ray::new(Vec3::new(0.0, 0.0, -5.0), Vec3::NEG_Z);
+        let hit = accel.closest_hit(&r).unwrap();
+        assert_eq!(hit.prim, 4);
+        let si = s.interaction(&r, &hit);
+        assert!((si.p - Vec3::new(0.0, 0.0, -9.0)).length() < 1e-5 && si.ng == Vec3::Z);
+    }
+
+    #[test]
+    fn unknown_materials_and_bad_settings_are_refused() {
+        let mut b = SceneBuilder::new();
+        assert!(b.add_sphere(Sphere::new(Vec3::ZERO, 1.0), MaterialId(3)).is_err());
+        b.settings.max_depth = 1000;
+        assert!(b.clone().build().is_err());
+        b.settings.max_depth = 5;
+        b.film.width = 0;
+        assert!(b.build().is_err());
+    }
+}
