@@ -20,7 +20,7 @@ pub fn run(a: &InfoArgs) -> Result<()> {
     let prims = scene.primitives();
     let f = &scene.film;
     println!(
-        "image        {}x{}, {} samples per pixel, filter {:?}",
+        "image        {}x{}, {} samples per pixel, filter {}",
         f.width, f.height, f.samples_per_pixel, f.filter
     );
     println!(

@@ -109,12 +109,12 @@ fn material_from_mtl(
 
 /// Reads a mesh file into a scene mesh. With `material`, every triangle gets it and any
 /// MTL file is not read; otherwise the OBJ's `usemtl` materials are read from its
-/// `mtllib` files (relative to the OBJ) and added to `builder`, and triangles without one
-/// get `fallback`.
+/// `mtllib` files (relative to the OBJ; their `map_Kd` images relative to the MTL file)
+/// and added to `builder`. Triangles without a material, or whose `usemtl` names a
+/// material no library defines (a warning), get `fallback`.
 ///
 /// # Errors
-/// The file or a material library cannot be read or is malformed, or a `usemtl` names a
-/// material no library defines.
+/// The file, a material library or a texture cannot be read or is malformed.
 pub fn load_mesh(
     path: &Path,
     material: Option<MaterialId>,

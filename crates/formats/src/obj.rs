@@ -58,7 +58,7 @@ pub struct MtlMaterial {
     pub transmission_filter: Option<Vec3>,
     /// `illum`.
     pub illum: Option<u32>,
-    /// `map_Kd`, as written (relative to the MTL file).
+    /// `map_Kd`, as written (a path relative to the MTL file).
     pub diffuse_map: Option<String>,
 }
 

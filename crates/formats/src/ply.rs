@@ -30,8 +30,8 @@ struct Vertex {
     p: [f32; 3],
     n: [f32; 3],
     uv: [f32; 2],
-    has_normal: bool,
-    has_uv: bool,
+    /// Bits 0–2: nx, ny, nz seen; bits 3–4: u, v seen.
+    seen: u8,
 }
 
 fn scalar(p: &Property) -> Option<f64> {
@@ -59,11 +59,11 @@ impl PropertyAccess for Vertex {
             "x" => self.p[0] = x,
             "y" => self.p[1] = x,
             "z" => self.p[2] = x,
-            "nx" => (self.n[0], self.has_normal) = (x, true),
-            "ny" => self.n[1] = x,
-            "nz" => self.n[2] = x,
-            "u" | "s" | "texture_u" | "texture_s" => (self.uv[0], self.has_uv) = (x, true),
-            "v" | "t" | "texture_v" | "texture_t" => self.uv[1] = x,
+            "nx" => (self.n[0], self.seen) = (x, self.seen | 1),
+            "ny" => (self.n[1], self.seen) = (x, self.seen | 2),
+            "nz" => (self.n[2], self.seen) = (x, self.seen | 4),
+            "u" | "s" | "texture_u" | "texture_s" => (self.uv[0], self.seen) = (x, self.seen | 8),
+            "v" | "t" | "texture_v" | "texture_t" => (self.uv[1], self.seen) = (x, self.seen | 16),
             _ => return PropertyAccessResult::Ignored,
         }
         PropertyAccessResult::Set
@@ -131,8 +131,8 @@ pub fn read_ply(path: &Path) -> Result<PlyMesh, FormatError> {
                 let vs = Parser::<Vertex>::new()
                     .read_payload_for_element(&mut reader, element, &header)
                     .map_err(|e| ply_error(path, &e))?;
-                let with_normals = vs.iter().all(|v| v.has_normal);
-                let with_uvs = vs.iter().all(|v| v.has_uv);
+                let with_normals = vs.iter().all(|v| v.seen & 7 == 7);
+                let with_uvs = vs.iter().all(|v| v.seen & 24 == 24);
                 out.positions = vs.iter().map(|v| Vec3::from(v.p)).collect();
                 if with_normals && !vs.is_empty() {
                     out.normals = vs.iter().map(|v| Vec3::from(v.n)).collect();

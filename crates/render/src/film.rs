@@ -40,6 +40,15 @@ impl Default for Filter {
     }
 }
 
+impl std::fmt::Display for Filter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Box { radius } => write!(f, "box (radius {radius})"),
+            Self::Gaussian { radius, sigma } => write!(f, "gaussian (radius {radius}, sigma {sigma})"),
+        }
+    }
+}
+
 impl Filter {
     /// Checks that radius and sigma are positive and at most 8 pixels.
     ///

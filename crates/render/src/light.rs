@@ -85,6 +85,10 @@ fn smoothstep(x: f32, a: f32, b: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
+/// The most shadow rays an area light may take per shading point.
+pub const MAX_LIGHT_SAMPLES: u32 = 4096;
+const SAMPLES_RANGE: &str = "area light samples must be between 1 and 4096, got";
+
 fn check(what: &str, ok: bool, detail: impl std::fmt::Display) -> Result<(), SceneError> {
     if ok { Ok(()) } else { Err(SceneError::Light(format!("{what} {detail}"))) }
 }
@@ -122,7 +126,7 @@ impl Light {
                 check("spot light direction must be unit, got", direction.is_normalized(), direction)?;
                 check("spot light intensity must be non-negative, got", is_colour(*intensity), intensity)?;
                 check(
-                    "spot light angles must satisfy 0 ≤ falloff start ≤ cone < 180°, got cos values",
+                    "spot light angles must satisfy 0 ≤ falloff start ≤ cone ≤ 180°, got cos values",
                     cos_cone.is_finite() && cos_falloff_start.is_finite() && cos_falloff_start >= cos_cone,
                     format!("{cos_falloff_start}, {cos_cone}"),
                 )
@@ -136,7 +140,7 @@ impl Light {
                     format!("{edge_u}, {edge_v}"),
                 )?;
                 check("rect light radiance must be non-negative, got", is_colour(*radiance), radiance)?;
-                check("rect light samples must be at least 1, got", *samples >= 1, samples)
+                check(SAMPLES_RANGE, (1..=MAX_LIGHT_SAMPLES).contains(samples), samples)
             }
             Self::Sphere { sphere, radiance, samples } => {
                 check(
@@ -145,7 +149,7 @@ impl Light {
                     sphere.radius,
                 )?;
                 check("sphere light radiance must be non-negative, got", is_colour(*radiance), radiance)?;
-                check("sphere light samples must be at least 1, got", *samples >= 1, samples)
+                check(SAMPLES_RANGE, (1..=MAX_LIGHT_SAMPLES).contains(samples), samples)
             }
         }
     }

@@ -81,6 +81,23 @@ impl Mesh {
         }
     }
 
+    /// Sets each vertex normal to the normalised sum of the (area-weighted) normals of the
+    /// triangles that use the vertex, for smooth shading of meshes that have none
+    /// (Gouraud 1971; the area weighting falls out of summing unnormalised cross products).
+    pub fn compute_vertex_normals(&mut self) {
+        let mut sums = vec![Vec3::ZERO; self.positions.len()];
+        for t in &self.indices {
+            let [a, b, c] = t.map(|i| self.positions[i as usize]);
+            let n = (b - a).cross(c - a);
+            if n.is_finite() {
+                for &i in t {
+                    sums[i as usize] += n;
+                }
+            }
+        }
+        self.normals = sums.into_iter().map(Vec3::normalize_or_zero).collect();
+    }
+
     /// The parallelogram `corner + s·edge_u + t·edge_v`, s, t ∈ [0, 1], as two triangles
     /// with uv = (s, t); its front face is the side edge_u × edge_v points to.
     #[must_use]
@@ -148,6 +165,35 @@ mod tests {
         for t in &m.indices {
             let [a, b, c] = t.map(|i| m.positions[i as usize]);
             assert!((b - a).cross(c - a).dot((a + b + c) / 3.0 - centre) > 0.0);
+        }
+    }
+
+    #[test]
+    fn computed_normals_follow_the_surface() {
+        // A quad whose edges X × Z point down: every vertex normal is −y.
+        let mut quad = Mesh::quad(Vec3::ZERO, Vec3::X, Vec3::Z, MaterialId(0));
+        quad.compute_vertex_normals();
+        assert_eq!(quad.normals, vec![Vec3::NEG_Y; 4]);
+        // A tent of two quads sharing the ridge: ridge normals lean both ways equally.
+        let mut tent = Mesh {
+            positions: vec![
+                Vec3::new(-1.0, 0.0, 0.0),
+                Vec3::new(0.0, 1.0, 0.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(0.0, 1.0, -1.0),
+            ],
+            indices: vec![[0, 1, 3], [1, 2, 3]],
+            materials: vec![MaterialId(0)],
+            ..Mesh::default()
+        };
+        tent.compute_vertex_normals();
+        assert!((tent.normals[1] - Vec3::Y).length() < 1e-6, "{}", tent.normals[1]);
+        // The cuboid's faces have their own vertices: normals point outward.
+        let mut m = Mesh::cuboid(Vec3::ZERO, Vec3::ONE, MaterialId(0));
+        m.compute_vertex_normals();
+        let centre = Vec3::splat(0.5);
+        for (p, n) in m.positions.iter().zip(&m.normals) {
+            assert!(n.dot(*p - centre) > 0.0);
         }
     }
 

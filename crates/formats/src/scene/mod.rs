@@ -112,7 +112,7 @@ pub fn parse_scene(text: &str, path: &Path) -> Result<LoadedScene, FormatError> 
             let context = format!("materials.{}", name.get_ref());
             let m_span = value.span();
             let m: MaterialSpec = ctx.read(value, &context)?;
-            let material = loader.material(name.get_ref(), m, &context)?;
+            let material = loader.material(name.get_ref(), m, &context, m_span.clone())?;
             material.validate().map_err(|e| ctx.error(m_span.clone(), e.to_string()))?;
             let id = loader.builder.add_material(material);
             loader.materials.insert(name.get_ref().to_string(), id);
@@ -234,7 +234,7 @@ impl Loader<'_> {
             Some(FilterSpec::Box { radius }) => Filter::Box { radius },
             Some(FilterSpec::Gaussian { radius, sigma }) => Filter::Gaussian { radius, sigma },
         };
-        film.validate().map_err(|e| scene_error(self.ctx, span, "film", &e))
+        film.validate().map_err(|e| self.ctx.error(span, e.to_string()))
     }
 
     fn render_settings(&mut self, r: RenderSpec) -> Result<(), FormatError> {
@@ -383,7 +383,13 @@ impl Loader<'_> {
         }
     }
 
-    fn material(&mut self, name: &str, m: MaterialSpec, context: &str) -> Result<Material, FormatError> {
+    fn material(
+        &mut self,
+        name: &str,
+        m: MaterialSpec,
+        context: &str,
+        span: Range<usize>,
+    ) -> Result<Material, FormatError> {
         let diffuse = match m.diffuse {
             Some(t) => self.texture(t, &format!("{context}.diffuse"))?,
             None => Texture::Constant(Vec3::ZERO),
@@ -400,6 +406,12 @@ impl Loader<'_> {
             }
         };
         let dielectric = match m.ior {
+            Some(Positive(_)) if m.mirror.is_some() || m.fresnel.is_some() => {
+                return Err(self.ctx.error(
+                    span,
+                    format!("{context}: `mirror` and `fresnel` do not apply with `ior` (a transparent material reflects by its exact Fresnel term)"),
+                ));
+            }
             Some(Positive(ior)) => Some(Dielectric {
                 ior,
                 transmit: m.transmit.map_or(Vec3::ONE, |c| c.0),
@@ -407,8 +419,8 @@ impl Loader<'_> {
             }),
             None => {
                 if m.transmit.is_some() || m.absorption.is_some() {
-                    return Err(FormatError::invalid(
-                        self.ctx.path,
+                    return Err(self.ctx.error(
+                        span,
                         format!("{context}: `transmit` and `absorption` need `ior` (a transparent material)"),
                     ));
                 }
@@ -521,7 +533,10 @@ impl Loader<'_> {
                     Some(_) => Some(self.material_ref(&m.material, &context)?),
                     None => None,
                 };
-                let fallback = self.default_material();
+                let fallback = match material {
+                    Some(id) => id,
+                    None => self.default_material(),
+                };
                 let path = ctx.resolve(m.file.get_ref());
                 let mut mesh = load_mesh(
                     &path,
@@ -539,6 +554,8 @@ impl Loader<'_> {
                 })?;
                 if m.smooth == Some(false) {
                     mesh.normals.clear();
+                } else if mesh.normals.is_empty() {
+                    mesh.compute_vertex_normals();
                 }
                 if mesh.indices.is_empty() {
                     self.warnings.push(format!(
@@ -607,10 +624,17 @@ impl Loader<'_> {
             "rect" => {
                 let r: RectLightSpec = ctx.read(v, &context)?;
                 let m = self.transform(&r.transform, span.clone(), &context)?;
+                let (mut edge_u, mut edge_v) =
+                    (m.transform_vector3(r.edge_u.0), m.transform_vector3(r.edge_v.0));
+                // A mirroring transform would flip edge_u × edge_v: swap the edges so the
+                // light keeps emitting from the same side of its surface.
+                if m.matrix3.determinant() < 0.0 {
+                    std::mem::swap(&mut edge_u, &mut edge_v);
+                }
                 let light = Light::Rect {
                     corner: m.transform_point3(r.corner.0),
-                    edge_u: m.transform_vector3(r.edge_u.0),
-                    edge_v: m.transform_vector3(r.edge_v.0),
+                    edge_u,
+                    edge_v,
                     radiance: r.radiance.0,
                     samples: r.samples.map_or(16, |s| s.0),
                 };
@@ -618,8 +642,15 @@ impl Loader<'_> {
             }
             _ => {
                 let s: SphereLightSpec = ctx.read(v, &context)?;
+                let m = self.transform(&s.transform, span.clone(), &context)?;
+                let scale = similarity_scale(&m).ok_or_else(|| {
+                    ctx.error(
+                        span.clone(),
+                        format!("{context}.transform: a sphere can only be scaled equally on all axes"),
+                    )
+                })?;
                 let light = Light::Sphere {
-                    sphere: Sphere::new(s.center.0, s.radius.0),
+                    sphere: Sphere::new(m.transform_point3(s.center.0), s.radius.0 * scale),
                     radiance: s.radiance.0,
                     samples: s.samples.map_or(16, |s| s.0),
                 };

@@ -221,6 +221,8 @@ pub struct SphereLightSpec {
     pub radiance: Colour,
     pub samples: Option<Count>,
     pub visible: Option<bool>,
+    #[serde(default)]
+    pub transform: Vec<TransformStep>,
 }
 
 /// `[[objects]]` with `type = "sphere"`.
