@@ -20,12 +20,15 @@
 #![deny(missing_docs)]
 
 mod brute;
+pub mod bvh;
 mod counters;
+pub mod packed;
 mod primitive;
 mod stats;
 mod validate;
 
 pub use brute::BruteForce;
+pub use bvh::{Bvh, BvhParams, BvhSplit};
 pub use counters::{Counter, NoCounter, TraversalCounters};
 pub use primitive::{Hit, Primitive, PrimitiveError, PrimitiveSet, RayQuery};
 pub use stats::AccelStats;
@@ -75,17 +78,20 @@ pub trait Accel: Send + Sync {
 pub enum AccelKind {
     /// Test every primitive: the oracle.
     Brute,
+    /// A bounding volume hierarchy built with the binned SAH.
+    Bvh,
 }
 
 impl AccelKind {
     /// Every kind, in the order reports list them.
-    pub const ALL: [AccelKind; 1] = [AccelKind::Brute];
+    pub const ALL: [AccelKind; 2] = [AccelKind::Brute, AccelKind::Bvh];
 
     /// The name used in scene files and on the command line.
     #[must_use]
     pub const fn name(self) -> &'static str {
         match self {
             Self::Brute => "brute",
+            Self::Bvh => "bvh",
         }
     }
 }
@@ -108,15 +114,18 @@ impl FromStr for AccelKind {
     }
 }
 
-/// Build settings shared by all structures.
+/// Build settings of every structure.
 #[derive(Clone, Debug, Default)]
-pub struct BuildParams {}
+pub struct BuildParams {
+    /// BVH settings.
+    pub bvh: BvhParams,
+}
 
 /// Builds the structure `kind` over `prims`.
 #[must_use]
 pub fn build(kind: AccelKind, prims: Arc<PrimitiveSet>, params: &BuildParams) -> Box<dyn Accel> {
-    let _ = params;
     match kind {
         AccelKind::Brute => Box::new(BruteForce::new(prims)),
+        AccelKind::Bvh => Box::new(Bvh::new(prims, &params.bvh)),
     }
 }

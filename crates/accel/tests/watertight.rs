@@ -6,7 +6,7 @@ mod common;
 
 use common::{Rng, edges, icosphere};
 use std::sync::Arc;
-use whitted_accel::{Accel, BruteForce, PrimitiveSet};
+use whitted_accel::{Accel, Bvh, BvhParams, PrimitiveSet};
 use whitted_geom::{Ray, TriangleTest, Vec3};
 
 /// Rays toward points on the edges and at the vertices of the closed icosphere, from
@@ -19,7 +19,7 @@ fn count_leaks(test: TriangleTest, offset: Vec3, outside: f32) -> (usize, usize)
     let v: Vec<Vec3> = v.iter().map(|&p| p + offset).collect();
     let mut prims = PrimitiveSet::new(test);
     prims.add_mesh(&v, &f).unwrap();
-    let accel = BruteForce::new(Arc::new(prims));
+    let accel = Bvh::new(Arc::new(prims), &BvhParams::default());
     let mut rng = Rng(0x1EA4 ^ offset.x.to_bits() as u64);
     let mut targets = Vec::new();
     for (a, b) in edges(&f) {

@@ -44,7 +44,7 @@ impl Default for RenderSettings {
             min_throughput: 1e-3,
             background: Vec3::ZERO,
             ambient: Vec3::ZERO,
-            accel: AccelKind::Brute,
+            accel: AccelKind::Bvh,
             triangle_test: TriangleTest::Watertight,
             seed: 0,
         }

@@ -1,0 +1,162 @@
+//! Binned SAH (Wald 2007, "On Fast Construction of SAH-based Bounding Volume Hierarchies",
+//! §3): primitives are dropped into bins by their centroid along one axis; a sweep over
+//! the bin boundaries evaluates the surface area heuristic for each and keeps the best.
+//!
+//! As in Embree, the three parts are separate value types: the mapping from a centroid to
+//! a bin, the per-bin counts and bounds (which merge, so binning parallelises), and the
+//! best split found.
+
+use whitted_geom::{Aabb, Vec3};
+
+/// The most bins a build may use.
+pub const MAX_BINS: usize = 32;
+
+/// Maps a centroid to one of `bins` equal slices of the centroid bounds along `axis`.
+#[derive(Clone, Copy, Debug)]
+pub struct BinMapping {
+    /// The axis binned along.
+    pub axis: usize,
+    origin: f32,
+    scale: f32,
+    /// The number of bins.
+    pub bins: usize,
+}
+
+impl BinMapping {
+    /// The mapping over `centroid_bounds` along their axis of largest extent, or `None`
+    /// when all centroids coincide on that axis (no split can separate them).
+    #[must_use]
+    pub fn new(centroid_bounds: &Aabb, bins: usize) -> Option<Self> {
+        let axis = centroid_bounds.largest_axis();
+        let extent = centroid_bounds.max[axis] - centroid_bounds.min[axis];
+        if !extent.is_finite() || extent <= 0.0 {
+            return None;
+        }
+        let bins = bins.clamp(2, MAX_BINS);
+        // Slightly less than bins/extent, so the largest centroid falls in the last bin.
+        let scale = bins as f32 * (1.0 - 1e-6) / extent;
+        Some(Self { axis, origin: centroid_bounds.min[axis], scale, bins })
+    }
+
+    /// The bin of `centroid`.
+    #[inline]
+    #[must_use]
+    pub fn bin(&self, centroid: Vec3) -> usize {
+        let b = ((centroid[self.axis] - self.origin) * self.scale) as usize;
+        b.min(self.bins - 1)
+    }
+}
+
+/// Per-bin primitive counts and bounds.
+#[derive(Clone, Copy, Debug)]
+pub struct BinInfo {
+    counts: [u32; MAX_BINS],
+    bounds: [Aabb; MAX_BINS],
+}
+
+impl Default for BinInfo {
+    fn default() -> Self {
+        Self { counts: [0; MAX_BINS], bounds: [Aabb::EMPTY; MAX_BINS] }
+    }
+}
+
+/// The split chosen: bins 0 ..= `last_left_bin` go left.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BestSplit {
+    /// The SAH cost of the split.
+    pub cost: f32,
+    /// The last bin of the left side.
+    pub last_left_bin: usize,
+}
+
+impl BinInfo {
+    /// Adds a primitive with `bounds` to bin `bin`.
+    #[inline]
+    pub fn add(&mut self, bin: usize, bounds: &Aabb) {
+        self.counts[bin] += 1;
+        self.bounds[bin] = self.bounds[bin].union(*bounds);
+    }
+
+    /// The bins of both.
+    #[must_use]
+    pub fn merge(mut self, other: &Self) -> Self {
+        for i in 0..MAX_BINS {
+            self.counts[i] += other.counts[i];
+            self.bounds[i] = self.bounds[i].union(other.bounds[i]);
+        }
+        self
+    }
+
+    /// The cheapest of the `bins − 1` splits between bins under the surface area
+    /// heuristic (MacDonald & Booth 1990; Wald 2007, eq. 2):
+    /// c(A, B) = t_trav + S(A)/S(C)·N_A·t_isect + S(B)/S(C)·N_B·t_isect,
+    /// with C the node (of surface area `node_area`). `None` when every split leaves a
+    /// side empty.
+    #[must_use]
+    pub fn best_split(&self, bins: usize, node_area: f32, t_trav: f32, t_isect: f32) -> Option<BestSplit> {
+        // Sweep from the right: area and count of bins i.. .
+        let mut right_area = [0.0f32; MAX_BINS];
+        let mut right_count = [0u32; MAX_BINS];
+        let (mut b, mut n) = (Aabb::EMPTY, 0u32);
+        for i in (1..bins).rev() {
+            b = b.union(self.bounds[i]);
+            n += self.counts[i];
+            right_area[i] = b.surface_area();
+            right_count[i] = n;
+        }
+        let inv_area = if node_area > 0.0 { 1.0 / node_area } else { 0.0 };
+        let (mut b, mut n) = (Aabb::EMPTY, 0u32);
+        let mut best: Option<BestSplit> = None;
+        for i in 0..bins - 1 {
+            b = b.union(self.bounds[i]);
+            n += self.counts[i];
+            let (nr, ar) = (right_count[i + 1], right_area[i + 1]);
+            if n == 0 || nr == 0 {
+                continue;
+            }
+            let cost = t_trav + (b.surface_area() * n as f32 + ar * nr as f32) * inv_area * t_isect;
+            if best.is_none_or(|s| cost < s.cost) {
+                best = Some(BestSplit { cost, last_left_bin: i });
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mapping_covers_the_centroid_range() {
+        let cb = Aabb::new(Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 4.0, 2.0));
+        let m = BinMapping::new(&cb, 16).unwrap();
+        assert_eq!(m.axis, 1);
+        assert_eq!(m.bin(Vec3::new(0.0, 0.0, 0.0)), 0);
+        assert_eq!(m.bin(Vec3::new(0.0, 4.0, 0.0)), 15);
+        assert_eq!(m.bin(Vec3::new(0.0, 1.9, 0.0)), 7);
+        assert_eq!(m.bin(Vec3::new(0.0, 2.1, 0.0)), 8);
+        assert!(BinMapping::new(&Aabb::from_point(Vec3::ONE), 16).is_none());
+    }
+
+    #[test]
+    fn sweep_finds_the_gap_between_two_clusters() {
+        let mut info = BinInfo::default();
+        // Four unit boxes near x = 0 (bins 0–1) and four near x = 10 (bins 14–15).
+        for i in 0..4 {
+            let x = i as f32 * 0.1;
+            info.add(0, &Aabb::new(Vec3::new(x, 0.0, 0.0), Vec3::new(x + 1.0, 1.0, 1.0)));
+            info.add(15, &Aabb::new(Vec3::new(10.0 + x, 0.0, 0.0), Vec3::new(11.0 + x, 1.0, 1.0)));
+        }
+        let node = Aabb::new(Vec3::ZERO, Vec3::new(11.3, 1.0, 1.0));
+        let s = info.best_split(16, node.surface_area(), 0.125, 1.0).unwrap();
+        // Every boundary between the clusters costs the same; the first is kept.
+        assert_eq!(s.last_left_bin, 0);
+        let side = Aabb::new(Vec3::ZERO, Vec3::new(1.3, 1.0, 1.0)).surface_area();
+        let expected = 0.125 + 2.0 * 4.0 * side / node.surface_area();
+        assert!((s.cost - expected).abs() < 1e-5, "{} vs {expected}", s.cost);
+        // Merging two halves gives the same answer.
+        let merged = BinInfo::default().merge(&info);
+        assert_eq!(merged.best_split(16, node.surface_area(), 0.125, 1.0), Some(s));
+    }
+}
