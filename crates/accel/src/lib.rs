@@ -22,6 +22,8 @@
 mod brute;
 pub mod bvh;
 mod counters;
+pub mod grid;
+pub mod kdtree;
 pub mod packed;
 mod primitive;
 mod stats;
@@ -30,6 +32,8 @@ mod validate;
 pub use brute::BruteForce;
 pub use bvh::{Bvh, BvhParams, BvhSplit};
 pub use counters::{Counter, NoCounter, TraversalCounters};
+pub use grid::{Grid, GridParams};
+pub use kdtree::{KdParams, KdTree};
 pub use primitive::{Hit, Primitive, PrimitiveError, PrimitiveSet, RayQuery};
 pub use stats::AccelStats;
 pub use validate::ValidationError;
@@ -80,11 +84,15 @@ pub enum AccelKind {
     Brute,
     /// A bounding volume hierarchy built with the binned SAH.
     Bvh,
+    /// A KD-tree built with the SAH and an empty-space bonus.
+    KdTree,
+    /// A uniform grid walked by 3D-DDA.
+    Grid,
 }
 
 impl AccelKind {
     /// Every kind, in the order reports list them.
-    pub const ALL: [AccelKind; 2] = [AccelKind::Brute, AccelKind::Bvh];
+    pub const ALL: [AccelKind; 4] = [AccelKind::Brute, AccelKind::Bvh, AccelKind::KdTree, AccelKind::Grid];
 
     /// The name used in scene files and on the command line.
     #[must_use]
@@ -92,6 +100,8 @@ impl AccelKind {
         match self {
             Self::Brute => "brute",
             Self::Bvh => "bvh",
+            Self::KdTree => "kdtree",
+            Self::Grid => "grid",
         }
     }
 }
@@ -119,6 +129,10 @@ impl FromStr for AccelKind {
 pub struct BuildParams {
     /// BVH settings.
     pub bvh: BvhParams,
+    /// KD-tree settings.
+    pub kdtree: KdParams,
+    /// Grid settings.
+    pub grid: GridParams,
 }
 
 /// Builds the structure `kind` over `prims`.
@@ -127,5 +141,7 @@ pub fn build(kind: AccelKind, prims: Arc<PrimitiveSet>, params: &BuildParams) ->
     match kind {
         AccelKind::Brute => Box::new(BruteForce::new(prims)),
         AccelKind::Bvh => Box::new(Bvh::new(prims, &params.bvh)),
+        AccelKind::KdTree => Box::new(KdTree::new(prims, &params.kdtree)),
+        AccelKind::Grid => Box::new(Grid::new(prims, &params.grid)),
     }
 }

@@ -60,8 +60,8 @@ pub fn closer(h: &Hit, best: &Option<Hit>) -> bool {
 
 /// Tests `prims` for the closest hit, updating `best` and shrinking `t_max`.
 #[inline(always)]
-pub fn closest_in<C: Counter>(
-    prims: &[PackedPrim],
+pub fn closest_in<'a, C: Counter>(
+    prims: impl IntoIterator<Item = &'a PackedPrim>,
     q: &RayQuery,
     t_max: &mut f32,
     best: &mut Option<Hit>,
@@ -80,8 +80,13 @@ pub fn closest_in<C: Counter>(
 
 /// Whether any of `prims` is hit within [t_min, t_max].
 #[inline(always)]
-pub fn any_in<C: Counter>(prims: &[PackedPrim], q: &RayQuery, t_max: f32, c: &mut C) -> bool {
-    prims.iter().any(|p| {
+pub fn any_in<'a, C: Counter>(
+    prims: impl IntoIterator<Item = &'a PackedPrim>,
+    q: &RayQuery,
+    t_max: f32,
+    c: &mut C,
+) -> bool {
+    prims.into_iter().any(|p| {
         c.primitive();
         p.intersect(q, t_max).is_some()
     })

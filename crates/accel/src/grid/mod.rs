@@ -1,0 +1,323 @@
+//! The uniform grid: space cut into equal cells, each listing the primitives that overlap
+//! it, walked cell by cell along the ray with 3D-DDA (Amanatides & Woo 1987).
+
+mod overlap;
+mod traverse;
+
+use crate::counters::{NoCounter, TraversalCounters};
+use crate::packed::PackedPrim;
+use crate::primitive::{Hit, PrimitiveSet};
+use crate::stats::AccelStats;
+use crate::validate::ValidationError;
+use crate::{Accel, AccelKind};
+use rayon::prelude::*;
+use std::sync::Arc;
+use std::time::Instant;
+use whitted_geom::{Aabb, Ray, TriangleTest, Vec3};
+
+/// Grid build settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridParams {
+    /// λ: cells per primitive. The grid has about λ·N cells of near-cubic shape.
+    pub density: f32,
+    /// The most cells along one axis.
+    pub max_resolution: u32,
+    /// The most cells in all.
+    pub max_cells: usize,
+    /// The most primitive references, as a multiple of the primitive count (plus a
+    /// million); the resolution is lowered until the references fit.
+    pub max_references_per_primitive: usize,
+}
+
+impl Default for GridParams {
+    /// λ = 2 (see `docs/accel.md` for the measurement), at most 512 cells per axis and
+    /// 2²⁴ cells (64 MiB of offsets), 64 references per primitive.
+    fn default() -> Self {
+        Self { density: 2.0, max_resolution: 512, max_cells: 1 << 24, max_references_per_primitive: 64 }
+    }
+}
+
+/// A uniform grid over a primitive set.
+#[derive(Debug)]
+pub struct Grid {
+    source: Arc<PrimitiveSet>,
+    bounds: Aabb,
+    resolution: [u32; 3],
+    cell_size: Vec3,
+    /// `cell_prims[offsets[c] .. offsets[c + 1]]` are the primitives of cell c (x fastest).
+    offsets: Vec<u32>,
+    cell_prims: Vec<u32>,
+    /// The finite primitives, indexed by `cell_prims`.
+    prims: Vec<PackedPrim>,
+    test: TriangleTest,
+    stats: AccelStats,
+}
+
+/// The resolution for `n` primitives in `bounds`: about λ·n cells whose sides are as equal
+/// as the box allows (pbrt-v1's grid heuristic, with λ the cells per primitive); axes of
+/// zero extent get one cell.
+fn resolution(bounds: &Aabb, n: usize, p: &GridParams) -> [u32; 3] {
+    let d = bounds.diagonal();
+    let max_extent = d.max_element();
+    if max_extent.is_nan() || max_extent <= 0.0 || n == 0 {
+        return [1, 1, 1];
+    }
+    // Ignore axes far thinner than the largest (a flat scene is a 2D grid).
+    let thin = |x: f32| x <= max_extent * 1e-6;
+    let dims: Vec<f32> = (0..3).map(|a| d[a]).filter(|&x| !thin(x)).collect();
+    let measure: f64 = dims.iter().map(|&x| f64::from(x)).product();
+    let cells = (f64::from(p.density.max(1e-6)) * n as f64).max(1.0);
+    let side = (measure / cells).powf(1.0 / dims.len() as f64);
+    let mut res = [1u32; 3];
+    for a in 0..3 {
+        if !thin(d[a]) {
+            res[a] = ((f64::from(d[a]) / side).round() as u32).clamp(1, p.max_resolution.max(1));
+        }
+    }
+    res
+}
+
+impl Grid {
+    /// Builds a grid over the finite primitives of `prims`.
+    #[must_use]
+    pub fn new(prims: Arc<PrimitiveSet>, params: &GridParams) -> Self {
+        let start = Instant::now();
+        let ids: Vec<u32> = (0..prims.len() as u32).filter(|&id| prims.is_finite(id)).collect();
+        let packed: Vec<PackedPrim> = ids.iter().map(|&id| PackedPrim::new(&prims, id)).collect();
+        let prim_bounds: Vec<Aabb> = ids.iter().map(|&id| prims.bounds(id)).collect();
+        let bounds = prim_bounds.iter().fold(Aabb::EMPTY, |a, b| a.union(*b));
+        let n = packed.len();
+        let mut res = resolution(&bounds, n, params);
+        // The memory budget: fewer cells until both cells and references fit.
+        let max_refs = params.max_references_per_primitive.max(1) * n + (1 << 20);
+        let (offsets, cell_prims) = loop {
+            let cells = res.iter().map(|&r| r as usize).product::<usize>();
+            if cells > params.max_cells {
+                res = shrink(res);
+                continue;
+            }
+            let grid = Layout::new(bounds, res);
+            let counts: Vec<Vec<u32>> =
+                packed.par_iter().zip(&prim_bounds).map(|(p, b)| grid.cells_of(p, b)).collect();
+            let refs: usize = counts.iter().map(Vec::len).sum();
+            if refs > max_refs && res != [1, 1, 1] {
+                res = shrink(res);
+                continue;
+            }
+            break grid.bucket(&counts);
+        };
+        let layout = Layout::new(bounds, res);
+        let mut grid = Self {
+            source: prims,
+            bounds,
+            resolution: res,
+            cell_size: layout.cell_size,
+            offsets,
+            cell_prims,
+            prims: packed,
+            test: TriangleTest::Watertight,
+            stats: AccelStats::default(),
+        };
+        grid.test = grid.source.triangle_test();
+        grid.stats = grid.compute_stats(start);
+        grid
+    }
+
+    /// Cells along x, y and z.
+    #[must_use]
+    pub fn resolution(&self) -> [u32; 3] {
+        self.resolution
+    }
+
+    fn cell_count(&self) -> usize {
+        self.resolution.iter().map(|&r| r as usize).product()
+    }
+
+    fn cell_bounds(&self, x: u32, y: u32, z: u32) -> Aabb {
+        Layout { min: self.bounds.min, cell_size: self.cell_size, res: self.resolution }.cell_box(x, y, z)
+    }
+
+    fn compute_stats(&self, start: Instant) -> AccelStats {
+        let cells = self.cell_count();
+        let non_empty = self.offsets.windows(2).filter(|w| w[1] > w[0]).count();
+        let max_leaf = self.offsets.windows(2).map(|w| (w[1] - w[0]) as usize).max().unwrap_or(0);
+        // A ray meeting the grid visits about the cells along a line through it: per axis,
+        // res·(the chance it crosses that axis' planes). With the SAH's measure, the
+        // expected cost of a random ray is Σ_cells S(cell)/S(grid)·(1 + N_cell).
+        let grid_area = f64::from(self.bounds.surface_area());
+        let cell_area = f64::from(self.cell_bounds(0, 0, 0).surface_area());
+        let p = if grid_area > 0.0 { cell_area / grid_area } else { 1.0 };
+        let sah_cost = p * (cells as f64 + self.cell_prims.len() as f64);
+        AccelStats {
+            build_time: start.elapsed(),
+            primitives: self.source.len(),
+            dropped_primitives: self.source.len() - self.prims.len(),
+            nodes: cells,
+            leaves: non_empty,
+            depth: 0,
+            primitive_references: self.cell_prims.len(),
+            max_leaf_primitives: max_leaf,
+            memory_bytes: self.offsets.len() * size_of::<u32>()
+                + self.cell_prims.len() * size_of::<u32>()
+                + self.prims.len() * size_of::<PackedPrim>(),
+            sah_cost,
+        }
+    }
+}
+
+/// Halves the longest axis' resolution (and rounds the others down in proportion).
+fn shrink(res: [u32; 3]) -> [u32; 3] {
+    res.map(|r| (r * 4 / 5).max(1))
+}
+
+/// The cell geometry of a grid.
+#[derive(Clone, Copy, Debug)]
+struct Layout {
+    min: Vec3,
+    cell_size: Vec3,
+    res: [u32; 3],
+}
+
+impl Layout {
+    fn new(bounds: Aabb, res: [u32; 3]) -> Self {
+        let d = bounds.diagonal();
+        let cell_size = Vec3::new(d.x / res[0] as f32, d.y / res[1] as f32, d.z / res[2] as f32);
+        Self { min: bounds.min, cell_size, res }
+    }
+
+    /// The cell index along `axis` of coordinate `x`, clamped into the grid.
+    fn coord(&self, x: f32, axis: usize) -> u32 {
+        let cs = self.cell_size[axis];
+        if cs.is_nan() || cs <= 0.0 {
+            return 0;
+        }
+        let c = ((x - self.min[axis]) / cs).floor();
+        if c.is_nan() || c < 0.0 { 0 } else { (c as u32).min(self.res[axis] - 1) }
+    }
+
+    fn cell_box(&self, x: u32, y: u32, z: u32) -> Aabb {
+        let lo = self.min + self.cell_size * Vec3::new(x as f32, y as f32, z as f32);
+        let hi = self.min + self.cell_size * Vec3::new((x + 1) as f32, (y + 1) as f32, (z + 1) as f32);
+        // Rounding must never drop a primitive from a cell the ray may find it in: test
+        // overlap against the cell widened by a little more than the rounding error.
+        let pad = self.cell_size * 1e-4 + (lo.abs().max(hi.abs())) * (4.0 * f32::EPSILON);
+        Aabb::new(lo - pad, hi + pad)
+    }
+
+    fn index(&self, x: u32, y: u32, z: u32) -> usize {
+        (z as usize * self.res[1] as usize + y as usize) * self.res[0] as usize + x as usize
+    }
+
+    /// The cells primitive `p` (box `b`) overlaps: every cell its box covers, kept when the
+    /// exact overlap test says so.
+    fn cells_of(&self, p: &PackedPrim, b: &Aabb) -> Vec<u32> {
+        let lo = [self.coord(b.min.x, 0), self.coord(b.min.y, 1), self.coord(b.min.z, 2)];
+        let hi = [self.coord(b.max.x, 0), self.coord(b.max.y, 1), self.coord(b.max.z, 2)];
+        let mut out = Vec::new();
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    let single = lo == hi;
+                    let cell = self.cell_box(x, y, z);
+                    let overlaps = single
+                        || match p {
+                            PackedPrim::Triangle(t, _) => overlap::triangle_box(t, &cell),
+                            PackedPrim::Sphere(s, _) => overlap::sphere_box(s, &cell),
+                        };
+                    if overlaps {
+                        out.push(self.index(x, y, z) as u32);
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Counting sort of (cell, primitive) pairs into per-cell lists, primitives in index
+    /// order within each cell.
+    fn bucket(&self, cells_of_prim: &[Vec<u32>]) -> (Vec<u32>, Vec<u32>) {
+        let cells = self.res.iter().map(|&r| r as usize).product::<usize>();
+        let mut offsets = vec![0u32; cells + 1];
+        for cs in cells_of_prim {
+            for &c in cs {
+                offsets[c as usize + 1] += 1;
+            }
+        }
+        for i in 0..cells {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut next = offsets.clone();
+        let mut cell_prims = vec![0u32; offsets[cells] as usize];
+        for (prim, cs) in cells_of_prim.iter().enumerate() {
+            for &c in cs {
+                let slot = &mut next[c as usize];
+                cell_prims[*slot as usize] = prim as u32;
+                *slot += 1;
+            }
+        }
+        (offsets, cell_prims)
+    }
+}
+
+impl Accel for Grid {
+    fn kind(&self) -> AccelKind {
+        AccelKind::Grid
+    }
+    fn primitives(&self) -> &PrimitiveSet {
+        &self.source
+    }
+    fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        self.closest(ray, &mut NoCounter)
+    }
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.any(ray, &mut NoCounter)
+    }
+    fn closest_hit_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> Option<Hit> {
+        self.closest(ray, counters)
+    }
+    fn occluded_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> bool {
+        self.any(ray, counters)
+    }
+    fn stats(&self) -> &AccelStats {
+        &self.stats
+    }
+
+    fn validate(&self) -> Result<(), ValidationError> {
+        let cells = self.cell_count();
+        if self.offsets.len() != cells + 1 || self.offsets.windows(2).any(|w| w[1] < w[0]) {
+            return Err(ValidationError::Structure(
+                "cell offsets are not a prefix sum over the cells".into(),
+            ));
+        }
+        if self.offsets.last().copied().unwrap_or(0) as usize != self.cell_prims.len() {
+            return Err(ValidationError::Structure("the last offset is not the reference count".into()));
+        }
+        let mut referenced = vec![false; self.prims.len()];
+        let [rx, ry, _] = self.resolution;
+        for c in 0..cells {
+            let (x, y, z) = (
+                (c % rx as usize) as u32,
+                ((c / rx as usize) % ry as usize) as u32,
+                (c / (rx as usize * ry as usize)) as u32,
+            );
+            let cell = self.cell_bounds(x, y, z);
+            for &k in &self.cell_prims[self.offsets[c] as usize..self.offsets[c + 1] as usize] {
+                let p = self
+                    .prims
+                    .get(k as usize)
+                    .ok_or(ValidationError::OutOfRange { prim: k, len: self.prims.len() })?;
+                referenced[k as usize] = true;
+                if self.source.bounds(p.id()).intersection(cell).is_empty() {
+                    return Err(ValidationError::Bounds {
+                        node: c,
+                        what: format!("primitive {} listed in a cell it does not reach", p.id()),
+                    });
+                }
+            }
+        }
+        if let Some(k) = referenced.iter().position(|r| !r) {
+            return Err(ValidationError::Unreferenced(self.prims[k].id()));
+        }
+        Ok(())
+    }
+}

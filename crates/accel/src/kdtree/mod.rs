@@ -1,0 +1,255 @@
+//! The KD-tree: a space partition by axis-aligned planes; a primitive may sit in several
+//! leaves.
+//!
+//! `build.rs` holds the SAH sweep and construction, `node.rs` the 8-byte node,
+//! `traverse.rs` the queries.
+
+mod build;
+mod node;
+mod traverse;
+
+pub use node::KdNode;
+
+use crate::counters::{NoCounter, TraversalCounters};
+use crate::packed::PackedPrim;
+use crate::primitive::{Hit, PrimitiveSet};
+use crate::stats::AccelStats;
+use crate::validate::ValidationError;
+use crate::{Accel, AccelKind};
+use std::sync::Arc;
+use std::time::Instant;
+use whitted_geom::{Aabb, Ray, TriangleTest};
+
+/// KD-tree build settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KdParams {
+    /// The cost of visiting a node.
+    pub t_trav: f32,
+    /// The cost of one primitive test.
+    pub t_isect: f32,
+    /// b_e: the fraction of the cost waived when one side of a split is empty.
+    pub empty_bonus: f32,
+    /// Nodes with at most this many primitives are always leaves.
+    pub leaf_size: usize,
+    /// The depth limit; `None` for round(8 + 1.3·log₂ N) (pbrt-v3 §4.5.2).
+    pub max_depth: Option<usize>,
+    /// How many splits along a path may fail to lower the cost before splitting stops.
+    pub max_bad_refines: u32,
+    /// The bound on primitive references, as a multiple of the primitive count.
+    pub max_references_per_primitive: usize,
+}
+
+impl Default for KdParams {
+    /// t_trav = 1 and t_isect = 80 (pbrt-v3's defaults), b_e = 0.5, single-primitive leaves,
+    /// 3 bad refines, 16 references per primitive. `docs/accel.md` gives the measurements
+    /// behind the costs.
+    fn default() -> Self {
+        Self {
+            t_trav: 1.0,
+            t_isect: 80.0,
+            empty_bonus: 0.5,
+            leaf_size: 1,
+            max_depth: None,
+            max_bad_refines: 3,
+            max_references_per_primitive: 16,
+        }
+    }
+}
+
+/// A KD-tree over a primitive set.
+#[derive(Debug)]
+pub struct KdTree {
+    source: Arc<PrimitiveSet>,
+    bounds: Aabb,
+    nodes: Vec<KdNode>,
+    /// The finite primitives, indexed by `leaf_prims`.
+    prims: Vec<PackedPrim>,
+    leaf_prims: Vec<u32>,
+    test: TriangleTest,
+    max_depth: usize,
+    max_references: usize,
+    stats: AccelStats,
+}
+
+impl KdTree {
+    /// Builds a KD-tree over the finite primitives of `prims`.
+    #[must_use]
+    pub fn new(prims: Arc<PrimitiveSet>, params: &KdParams) -> Self {
+        let start = Instant::now();
+        let ids: Vec<u32> = (0..prims.len() as u32).filter(|&id| prims.is_finite(id)).collect();
+        let bounds: Vec<Aabb> = ids.iter().map(|&id| prims.bounds(id)).collect();
+        let packed: Vec<PackedPrim> = ids.iter().map(|&id| PackedPrim::new(&prims, id)).collect();
+        let n = ids.len();
+        let tree_bounds = bounds.iter().fold(Aabb::EMPTY, |a, b| a.union(*b));
+        let max_depth =
+            params.max_depth.unwrap_or_else(|| (8.0 + 1.3 * (n.max(1) as f64).log2()).round() as usize);
+        let max_references = params.max_references_per_primitive.max(1) * n;
+        let (mut nodes, mut leaf_prims) = (Vec::new(), Vec::new());
+        if n > 0 {
+            let builder = build::Builder { bounds: &bounds, params: *params, max_depth };
+            let root = builder.build((0..n as u32).collect(), tree_bounds, 0, 0, max_references - n);
+            build::flatten(root, &mut nodes, &mut leaf_prims);
+        }
+        let mut tree = Self {
+            source: prims,
+            bounds: tree_bounds,
+            nodes,
+            prims: packed,
+            leaf_prims,
+            test: TriangleTest::Watertight,
+            max_depth,
+            max_references,
+            stats: AccelStats::default(),
+        };
+        tree.test = tree.source.triangle_test();
+        tree.stats = tree.compute_stats(start);
+        tree
+    }
+
+    /// The nodes, in depth-first order.
+    #[must_use]
+    pub fn nodes(&self) -> &[KdNode] {
+        &self.nodes
+    }
+
+    /// Calls `f(node index, node box, depth)` for every node, depth first.
+    fn for_each_node(
+        &self,
+        mut f: impl FnMut(usize, &Aabb, usize) -> Result<(), ValidationError>,
+    ) -> Result<(), ValidationError> {
+        if self.nodes.is_empty() {
+            return Ok(());
+        }
+        let mut stack = vec![(0usize, self.bounds, 0usize)];
+        while let Some((i, b, depth)) = stack.pop() {
+            let node = self
+                .nodes
+                .get(i)
+                .ok_or_else(|| ValidationError::Structure(format!("child index {i} out of range")))?;
+            f(i, &b, depth)?;
+            if !node.is_leaf() {
+                let (axis, t) = (node.axis(), node.split());
+                let (mut below, mut above) = (b, b);
+                below.max[axis] = t;
+                above.min[axis] = t;
+                let above_child = node.above_child() as usize;
+                if above_child <= i + 1 {
+                    return Err(ValidationError::Structure(format!(
+                        "node {i}: above child {above_child} not after the below child"
+                    )));
+                }
+                stack.push((above_child, above, depth + 1));
+                stack.push((i + 1, below, depth + 1));
+            }
+        }
+        Ok(())
+    }
+
+    fn compute_stats(&self, start: Instant) -> AccelStats {
+        let (mut leaves, mut depth, mut max_leaf) = (0usize, 0usize, 0usize);
+        let root_area = f64::from(self.bounds.surface_area());
+        let mut cost = 0.0f64;
+        let _ = self.for_each_node(|i, b, d| {
+            let node = &self.nodes[i];
+            let p = if root_area > 0.0 { f64::from(b.surface_area()) / root_area } else { 1.0 };
+            cost += p;
+            if node.is_leaf() {
+                leaves += 1;
+                depth = depth.max(d);
+                max_leaf = max_leaf.max(node.count() as usize);
+                cost += p * f64::from(node.count());
+            }
+            Ok(())
+        });
+        AccelStats {
+            build_time: start.elapsed(),
+            primitives: self.source.len(),
+            dropped_primitives: self.source.len() - self.prims.len(),
+            nodes: self.nodes.len(),
+            leaves,
+            depth,
+            primitive_references: self.leaf_prims.len(),
+            max_leaf_primitives: max_leaf,
+            memory_bytes: self.nodes.len() * size_of::<KdNode>()
+                + self.leaf_prims.len() * size_of::<u32>()
+                + self.prims.len() * size_of::<PackedPrim>(),
+            sah_cost: cost,
+        }
+    }
+}
+
+impl Accel for KdTree {
+    fn kind(&self) -> AccelKind {
+        AccelKind::KdTree
+    }
+    fn primitives(&self) -> &PrimitiveSet {
+        &self.source
+    }
+    fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        self.closest(ray, &mut NoCounter)
+    }
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.any(ray, &mut NoCounter)
+    }
+    fn closest_hit_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> Option<Hit> {
+        self.closest(ray, counters)
+    }
+    fn occluded_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> bool {
+        self.any(ray, counters)
+    }
+    fn stats(&self) -> &AccelStats {
+        &self.stats
+    }
+
+    fn validate(&self) -> Result<(), ValidationError> {
+        let n = self.prims.len();
+        let mut referenced = vec![false; n];
+        self.for_each_node(|i, b, depth| {
+            let node = &self.nodes[i];
+            if depth > self.max_depth {
+                return Err(ValidationError::Structure(format!(
+                    "node {i} at depth {depth}, limit {}",
+                    self.max_depth
+                )));
+            }
+            if node.is_leaf() {
+                let (first, count) = (node.first() as usize, node.count() as usize);
+                let ids = self
+                    .leaf_prims
+                    .get(first..first + count)
+                    .ok_or_else(|| ValidationError::Structure(format!("leaf {i} reaches past the lists")))?;
+                for &k in ids {
+                    let p =
+                        self.prims.get(k as usize).ok_or(ValidationError::OutOfRange { prim: k, len: n })?;
+                    referenced[k as usize] = true;
+                    if self.source.bounds(p.id()).intersection(*b).is_empty() {
+                        return Err(ValidationError::Bounds {
+                            node: i,
+                            what: format!("primitive {} does not reach the leaf", p.id()),
+                        });
+                    }
+                }
+            } else {
+                let (axis, t) = (node.axis(), node.split());
+                if !(t >= b.min[axis] && t <= b.max[axis]) {
+                    return Err(ValidationError::Bounds {
+                        node: i,
+                        what: format!("split {t} outside the node on axis {axis}"),
+                    });
+                }
+            }
+            Ok(())
+        })?;
+        if let Some(k) = referenced.iter().position(|r| !r) {
+            return Err(ValidationError::Unreferenced(self.prims[k].id()));
+        }
+        if self.leaf_prims.len() > self.max_references.max(n) {
+            return Err(ValidationError::Structure(format!(
+                "{} references, bound {}",
+                self.leaf_prims.len(),
+                self.max_references
+            )));
+        }
+        Ok(())
+    }
+}
