@@ -88,24 +88,24 @@ impl Grid {
         let bounds = prim_bounds.iter().fold(Aabb::EMPTY, |a, b| a.union(*b));
         let n = packed.len();
         let mut res = resolution(&bounds, n, params);
-        // The memory budget: fewer cells until both cells and references fit.
+        // The memory budget: fewer cells until the cells fit and the references would fit
+        // even if every primitive overlapped every cell its box covers (an upper bound
+        // that costs O(N) to evaluate; the exact overlap tests then run once).
         let max_refs = params.max_references_per_primitive.max(1) * n + (1 << 20);
-        let (offsets, cell_prims) = loop {
+        loop {
             let cells = res.iter().map(|&r| r as usize).product::<usize>();
-            if cells > params.max_cells {
-                res = shrink(res);
-                continue;
-            }
             let grid = Layout::new(bounds, res);
-            let counts: Vec<Vec<u32>> =
-                packed.par_iter().zip(&prim_bounds).map(|(p, b)| grid.cells_of(p, b)).collect();
-            let refs: usize = counts.iter().map(Vec::len).sum();
-            if refs > max_refs && res != [1, 1, 1] {
+            let covered = || prim_bounds.par_iter().map(|b| grid.box_cells(b)).sum::<usize>();
+            if res != [1, 1, 1] && (cells > params.max_cells || covered() > max_refs) {
                 res = shrink(res);
-                continue;
+            } else {
+                break;
             }
-            break grid.bucket(&counts);
-        };
+        }
+        let grid = Layout::new(bounds, res);
+        let cells_of_prims: Vec<Vec<u32>> =
+            packed.par_iter().zip(&prim_bounds).map(|(p, b)| grid.cells_of(p, b)).collect();
+        let (offsets, cell_prims) = grid.bucket(&cells_of_prims);
         let layout = Layout::new(bounds, res);
         let mut grid = Self {
             source: prims,
@@ -165,7 +165,7 @@ impl Grid {
     }
 }
 
-/// Halves the longest axis' resolution (and rounds the others down in proportion).
+/// Lowers every axis' resolution by a fifth.
 fn shrink(res: [u32; 3]) -> [u32; 3] {
     res.map(|r| (r * 4 / 5).max(1))
 }
@@ -206,6 +206,11 @@ impl Layout {
 
     fn index(&self, x: u32, y: u32, z: u32) -> usize {
         (z as usize * self.res[1] as usize + y as usize) * self.res[0] as usize + x as usize
+    }
+
+    /// How many cells the box `b` covers.
+    fn box_cells(&self, b: &Aabb) -> usize {
+        (0..3).map(|a| (self.coord(b.max[a], a) - self.coord(b.min[a], a)) as usize + 1).product()
     }
 
     /// The cells primitive `p` (box `b`) overlaps: every cell its box covers, kept when the
