@@ -18,6 +18,7 @@
 //! assert!(accel.occluded(&ray));
 //! ```
 #![deny(missing_docs)]
+#![deny(unsafe_code)]
 
 mod brute;
 pub mod bvh;
@@ -26,11 +27,12 @@ pub mod grid;
 pub mod kdtree;
 pub mod packed;
 mod primitive;
+mod stack;
 mod stats;
 mod validate;
 
 pub use brute::BruteForce;
-pub use bvh::{Bvh, BvhParams, BvhSplit};
+pub use bvh::{Bvh, BvhLayout, BvhParams, BvhSplit};
 pub use counters::{Counter, NoCounter, TraversalCounters};
 pub use grid::{Grid, GridParams};
 pub use kdtree::{KdParams, KdTree};
@@ -143,5 +145,76 @@ pub fn build(kind: AccelKind, prims: Arc<PrimitiveSet>, params: &BuildParams) ->
         AccelKind::Bvh => Box::new(Bvh::new(prims, &params.bvh)),
         AccelKind::KdTree => Box::new(KdTree::new(prims, &params.kdtree)),
         AccelKind::Grid => Box::new(Grid::new(prims, &params.grid)),
+    }
+}
+
+/// A build setting that cannot be set as asked.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct ParamError(pub String);
+
+impl BuildParams {
+    /// Sets one setting from `name=value`, e.g. `bvh.leaf_size=4`, `bvh.split=middle`,
+    /// `kdtree.t_isect=5`, `grid.density=3`. The names are the fields of [`BvhParams`],
+    /// [`KdParams`] and [`GridParams`] under `bvh.`, `kdtree.` and `grid.`.
+    ///
+    /// # Errors
+    /// An unknown name or a value that does not parse or is out of range.
+    pub fn set(&mut self, assignment: &str) -> Result<(), ParamError> {
+        let (name, value) = assignment.split_once('=').ok_or_else(|| {
+            ParamError(format!("expected NAME=VALUE such as bvh.leaf_size=4, found \"{assignment}\""))
+        })?;
+        let (name, value) = (name.trim(), value.trim());
+        let bad = || ParamError(format!("{name}: cannot use \"{value}\""));
+        let float = |lo: f32| -> Result<f32, ParamError> {
+            value.parse::<f32>().ok().filter(|v| v.is_finite() && *v >= lo).ok_or_else(bad)
+        };
+        let int = |lo: usize, hi: usize| -> Result<usize, ParamError> {
+            value.parse::<usize>().ok().filter(|v| (lo..=hi).contains(v)).ok_or_else(bad)
+        };
+        match name {
+            "bvh.split" => {
+                self.bvh.split = match value {
+                    "sah" => BvhSplit::Sah,
+                    "middle" => BvhSplit::Middle,
+                    "equal" => BvhSplit::EqualCounts,
+                    _ => {
+                        return Err(ParamError(format!(
+                            "bvh.split: expected sah, middle or equal, found \"{value}\""
+                        )));
+                    }
+                }
+            }
+            "bvh.layout" => {
+                self.bvh.layout = match value {
+                    "binary" => BvhLayout::Binary,
+                    "wide4" => BvhLayout::Wide4,
+                    _ => {
+                        return Err(ParamError(format!(
+                            "bvh.layout: expected binary or wide4, found \"{value}\""
+                        )));
+                    }
+                }
+            }
+            "bvh.bins" => self.bvh.bins = int(2, bvh::MAX_BINS)?,
+            "bvh.t_trav" => self.bvh.t_trav = float(0.0)?,
+            "bvh.t_isect" => self.bvh.t_isect = float(1e-6)?,
+            "bvh.leaf_size" => self.bvh.leaf_size = int(1, 1 << 20)?,
+            "kdtree.t_trav" => self.kdtree.t_trav = float(0.0)?,
+            "kdtree.t_isect" => self.kdtree.t_isect = float(1e-6)?,
+            "kdtree.empty_bonus" => {
+                self.kdtree.empty_bonus = float(0.0).ok().filter(|b| *b <= 1.0).ok_or_else(bad)?
+            }
+            "kdtree.leaf_size" => self.kdtree.leaf_size = int(1, 1 << 20)?,
+            "kdtree.max_depth" => self.kdtree.max_depth = Some(int(0, 64)?),
+            "kdtree.max_bad_refines" => self.kdtree.max_bad_refines = int(0, 64)? as u32,
+            "kdtree.max_references_per_primitive" => self.kdtree.max_references_per_primitive = int(1, 1024)?,
+            "grid.density" => self.grid.density = float(1e-3)?,
+            "grid.max_resolution" => self.grid.max_resolution = int(1, 4096)? as u32,
+            "grid.max_cells" => self.grid.max_cells = int(1, 1 << 30)?,
+            "grid.max_references_per_primitive" => self.grid.max_references_per_primitive = int(1, 4096)?,
+            _ => return Err(ParamError(format!("unknown build setting \"{name}\" (see BuildParams::set)"))),
+        }
+        Ok(())
     }
 }

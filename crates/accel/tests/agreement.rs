@@ -11,8 +11,8 @@ use common::{Rng, read_obj};
 use rayon::prelude::*;
 use std::sync::Arc;
 use whitted_accel::{
-    Accel, BruteForce, Bvh, BvhParams, BvhSplit, Grid, GridParams, Hit, KdParams, KdTree, Primitive,
-    PrimitiveSet,
+    Accel, BruteForce, Bvh, BvhLayout, BvhParams, BvhSplit, Grid, GridParams, Hit, KdParams, KdTree,
+    Primitive, PrimitiveSet,
 };
 use whitted_geom::{Aabb, Ray, Sphere, Vec3};
 
@@ -24,6 +24,10 @@ fn structures(prims: &Arc<PrimitiveSet>) -> Vec<(String, Box<dyn Accel>)> {
     }
     let p = BvhParams { leaf_size: 8, bins: 4, ..BvhParams::default() };
     out.push(("bvh/leaf8-bins4".into(), Box::new(Bvh::new(prims.clone(), &p))));
+    for split in [BvhSplit::Sah, BvhSplit::EqualCounts] {
+        let p = BvhParams { split, layout: BvhLayout::Binary, ..BvhParams::default() };
+        out.push((format!("bvh/binary-{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
+    }
     out.push(("kdtree".into(), Box::new(KdTree::new(prims.clone(), &KdParams::default()))));
     let p = KdParams { t_isect: 5.0, leaf_size: 4, ..KdParams::default() };
     out.push(("kdtree/isect5-leaf4".into(), Box::new(KdTree::new(prims.clone(), &p))));

@@ -20,11 +20,15 @@ pub enum Command {
     Render(RenderArgs),
     /// Describe a scene and the acceleration structures built over it.
     Info(InfoArgs),
+    /// Compare the acceleration structures on the same rays: build cost, memory, Mrays/s.
+    Bench(BenchArgs),
+    /// Answer ray queries from a .npy file (closest hits or occlusion) into a .npy file.
+    Trace(TraceArgs),
 }
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// A scene file (.toml); without it, the built-in default scene.
+    /// A scene file (.toml) or a mesh (.obj, .ply, .gz); without it, the built-in scene.
     pub scene: Option<PathBuf>,
     /// The output image: .png (sRGB), .exr or .pfm (linear float).
     #[arg(short, long, value_name = "OUT")]
@@ -56,6 +60,9 @@ pub struct RenderArgs {
     /// Tile side in pixels.
     #[arg(long, value_name = "N", default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=4096))]
     pub tile_size: u32,
+    /// A build setting NAME=VALUE, e.g. bvh.leaf_size=4 or kdtree.t_isect=5 (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub params: Vec<String>,
     /// No progress bar and no summary.
     #[arg(short, long)]
     pub quiet: bool,
@@ -63,7 +70,7 @@ pub struct RenderArgs {
 
 #[derive(Debug, Args)]
 pub struct InfoArgs {
-    /// A scene file (.toml); without it, the built-in default scene.
+    /// A scene file (.toml) or a mesh (.obj, .ply, .gz); without it, the built-in scene.
     pub scene: Option<PathBuf>,
     /// The structure to build and describe, or `all`.
     #[arg(long, value_name = "NAME|all", default_value = "all")]
@@ -71,6 +78,9 @@ pub struct InfoArgs {
     /// Worker threads for the builds (default: one per core).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: Option<u16>,
+    /// A build setting NAME=VALUE, e.g. bvh.leaf_size=4 or kdtree.t_isect=5 (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub params: Vec<String>,
 }
 
 pub fn parse_accel(s: &str) -> Result<AccelKind, String> {
@@ -121,4 +131,98 @@ mod tests {
         assert_eq!(parse_crop("1,2,3,4"), Ok(CropWindow { x0: 1, y0: 2, x1: 3, y1: 4 }));
         assert!(parse_crop("1,2,3").is_err() && parse_crop("3,2,1,4").is_err());
     }
+}
+
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// A scene file (.toml) or a mesh (.obj, .ply, .gz); without it, the built-in scene.
+    pub input: Option<PathBuf>,
+    /// The structures to compare: `all`, or a comma-separated list.
+    #[arg(long, value_name = "all|LIST", default_value = "all")]
+    pub accel: String,
+    /// The ray sets, comma-separated: primary, incoherent, shadow.
+    #[arg(long, value_name = "LIST", default_value = "primary,incoherent,shadow")]
+    pub rays: String,
+    /// Threads for the multi-threaded runs (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// Timed repetitions of each measurement (the median is reported, with min and max).
+    #[arg(long, value_name = "K", default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub repeat: u32,
+    /// Primary rays: a square image of this many pixels per side.
+    #[arg(long, value_name = "N", default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=8192))]
+    pub primary_size: u32,
+    /// The number of incoherent rays.
+    #[arg(long, value_name = "N", default_value_t = 1 << 20, value_parser = clap::value_parser!(u64).range(1..=(1 << 26)))]
+    pub incoherent: u64,
+    /// Skip the single-threaded runs (or, with --single-only, the multi-threaded ones).
+    #[arg(long, conflicts_with = "single_only")]
+    pub threads_only: bool,
+    /// Only single-threaded runs.
+    #[arg(long)]
+    pub single_only: bool,
+    /// A build setting NAME=VALUE, e.g. bvh.leaf_size=4 or kdtree.t_isect=5 (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub params: Vec<String>,
+    /// Write the results as JSON (schema in docs/bench.md).
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Write a bar chart of the results as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    /// Write the ray sets as (N, 8) float32 .npy files, and the triangles as a (T, 3, 3)
+    /// float32 triangles.npy, into this folder, and stop.
+    #[arg(long, value_name = "DIR")]
+    pub export_rays: Option<PathBuf>,
+    /// Read the ray sets from DIR/primary.npy, DIR/incoherent.npy, DIR/shadow.npy instead
+    /// of generating them.
+    #[arg(long, value_name = "DIR", conflicts_with = "export_rays")]
+    pub rays_dir: Option<PathBuf>,
+}
+
+#[derive(Debug, Args)]
+pub struct TraceArgs {
+    /// A scene file (.toml) or a bare mesh (.obj, .ply, optionally .gz).
+    pub input: PathBuf,
+    /// The rays: a float32 .npy array of shape (N, 8), rows `ox oy oz tmin dx dy dz tmax`.
+    #[arg(long, value_name = "RAYS.npy")]
+    pub rays: PathBuf,
+    /// The output: (N, 4) float64 `t u v prim`, or with --occluded (N,) uint8.
+    #[arg(short, long, value_name = "HITS.npy")]
+    pub output: PathBuf,
+    /// The acceleration structure.
+    #[arg(long, value_name = "NAME", value_parser = parse_accel, default_value = "bvh")]
+    pub accel: AccelKind,
+    /// Answer "is anything in [tmin, tmax]?" instead of finding the closest hit.
+    #[arg(long)]
+    pub occluded: bool,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// The ray–triangle test.
+    #[arg(long, value_name = "TEST", value_parser = parse_triangle_test)]
+    pub triangle_test: Option<TriangleTest>,
+    /// A build setting NAME=VALUE, e.g. bvh.leaf_size=4 or kdtree.t_isect=5 (repeatable).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub params: Vec<String>,
+    /// No summary on stderr.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Build settings from `--param NAME=VALUE` options.
+pub fn build_params(assignments: &[String]) -> anyhow::Result<whitted_accel::BuildParams> {
+    let mut p = whitted_accel::BuildParams::default();
+    for a in assignments {
+        p.set(a)?;
+    }
+    Ok(p)
+}
+
+/// The structures named by `all` or a comma-separated list.
+pub fn parse_accel_list(s: &str) -> Result<Vec<AccelKind>, String> {
+    if s == "all" {
+        return Ok(AccelKind::ALL.to_vec());
+    }
+    s.split(',').map(|k| parse_accel(k.trim())).collect()
 }

@@ -1,20 +1,14 @@
 //! `whitted info`.
 
-use crate::args::{InfoArgs, parse_accel};
+use crate::args::{InfoArgs, build_params, parse_accel_list};
 use crate::scene_input::{load, pool};
 use anyhow::Result;
-use whitted_accel::{AccelKind, BuildParams, build};
+use whitted_accel::{AccelKind, build};
 use whitted_render::Light;
 
 pub fn run(a: &InfoArgs) -> Result<()> {
-    let kinds: Vec<AccelKind> = if a.accel == "all" {
-        AccelKind::ALL.to_vec()
-    } else {
-        a.accel
-            .split(',')
-            .map(|s| parse_accel(s.trim()).map_err(anyhow::Error::msg))
-            .collect::<Result<_>>()?
-    };
+    let kinds: Vec<AccelKind> = parse_accel_list(&a.accel).map_err(anyhow::Error::msg)?;
+    let params = build_params(&a.params)?;
     let loaded = load(a.scene.as_deref())?;
     let scene = loaded.builder.build()?;
     let prims = scene.primitives();
@@ -59,7 +53,7 @@ pub fn run(a: &InfoArgs) -> Result<()> {
         "dropped"
     );
     for kind in kinds {
-        let accel = pool.install(|| build(kind, prims.clone(), &BuildParams::default()));
+        let accel = pool.install(|| build(kind, prims.clone(), &params));
         let s = accel.stats();
         println!(
             "{:<8} {:>10.3} {:>9} {:>8} {:>6} {:>9} {:>9.2} {:>9} {:>11.1} {:>10.2} {:>8}",

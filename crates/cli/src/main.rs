@@ -4,9 +4,13 @@
 //! usage error (from clap).
 
 mod args;
+mod bench;
 mod info;
+mod plot;
+mod raysets;
 mod render_cmd;
 mod scene_input;
+mod trace;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -27,6 +31,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         args::Command::Render(a) => render_cmd::run(&a),
         args::Command::Info(a) => info::run(&a),
+        args::Command::Bench(a) => bench::run_bench(&a),
+        args::Command::Trace(a) => trace::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

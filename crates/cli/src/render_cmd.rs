@@ -1,16 +1,17 @@
 //! `whitted render`.
 
-use crate::args::RenderArgs;
+use crate::args::{RenderArgs, build_params};
 use crate::scene_input::{default_output, load, pool};
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
 use std::time::Instant;
-use whitted_accel::{BuildParams, build};
+use whitted_accel::build;
 use whitted_formats::{ImageFormat, write_image};
 use whitted_render::{RenderOptions, render};
 
 pub fn run(a: &RenderArgs) -> Result<()> {
+    let params = build_params(&a.params)?;
     let loaded = load(a.scene.as_deref())?;
     let mut b = loaded.builder;
     if let Some(spp) = a.spp {
@@ -43,8 +44,7 @@ pub fn run(a: &RenderArgs) -> Result<()> {
 
     let pool = pool(a.threads)?;
     let build_start = Instant::now();
-    let accel =
-        pool.install(|| build(scene.settings.accel, scene.primitives().clone(), &BuildParams::default()));
+    let accel = pool.install(|| build(scene.settings.accel, scene.primitives().clone(), &params));
     let build_time = build_start.elapsed();
 
     let window = a.crop.unwrap_or_else(|| scene.film.full_window());

@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use std::path::{Path, PathBuf};
-use whitted_formats::{LoadedScene, load_scene, parse_scene};
+use whitted_formats::{LoadedScene, load_input, parse_scene};
 
 /// The built-in default scene: Whitted's 1980 checkerboard, mirror and glass spheres.
 pub const DEFAULT_SCENE: &str = include_str!("../../../scenes/whitted.toml");
@@ -10,10 +10,11 @@ pub const DEFAULT_SCENE: &str = include_str!("../../../scenes/whitted.toml");
 /// The name the default scene goes by in messages.
 pub const DEFAULT_SCENE_NAME: &str = "<built-in scene>";
 
-/// Reads `scene`, or the default scene when `None`; prints the reader's warnings.
+/// Reads `scene` (a scene or a bare mesh file), or the default scene when `None`; prints
+/// the reader's warnings.
 pub fn load(scene: Option<&Path>) -> Result<LoadedScene> {
     let loaded = match scene {
-        Some(p) => load_scene(p)?,
+        Some(p) => load_input(p)?,
         None => parse_scene(DEFAULT_SCENE, Path::new(DEFAULT_SCENE_NAME))?,
     };
     for w in &loaded.warnings.0 {

@@ -3,7 +3,7 @@
 use crate::float::{gamma, max_or_second, min_or_second};
 use crate::interval::Interval;
 use crate::ray::Ray;
-use glam::Vec3;
+use glam::{BVec3A, Vec3, Vec3A};
 
 /// An axis-aligned box [min, max]. The empty box has min = +∞ and max = −∞, so that
 /// the union with any box is that box.
@@ -142,15 +142,17 @@ impl Aabb {
 
 /// A ray prepared for many slab tests: 1/d per axis and which slab plane is entered first.
 ///
-/// An invalid ray (see [`Ray::is_valid`]) is prepared with t_min = NaN, which the
-/// NaN-propagating accumulator carries into every comparison: it never hits a box.
+/// An invalid ray (see [`Ray::is_valid`]) is prepared with t_min = NaN, which makes every
+/// slab test miss.
 #[derive(Clone, Copy, Debug)]
 pub struct BoxRay {
     /// The ray origin.
-    pub origin: Vec3,
+    pub origin: Vec3A,
     /// 1/d per axis; ±∞ for a direction component of ±0.
-    pub inv_dir: Vec3,
-    /// Per axis, 1 when the direction's sign bit is set (the ray enters through `max`).
+    pub inv_dir: Vec3A,
+    /// Per axis, whether the direction's sign bit is set (the ray enters through `max`).
+    neg: BVec3A,
+    /// Per axis, 1 when the direction's sign bit is set.
     pub dir_is_neg: [usize; 3],
     /// The start of the ray interval.
     pub t_min: f32,
@@ -171,8 +173,9 @@ impl BoxRay {
             ray.dir.y.is_sign_negative() as usize,
             ray.dir.z.is_sign_negative() as usize,
         ];
+        let neg = BVec3A::new(dir_is_neg[0] == 1, dir_is_neg[1] == 1, dir_is_neg[2] == 1);
         let t_min = if ray.is_valid() { ray.t_min } else { f32::NAN };
-        Self { origin: ray.origin, inv_dir, dir_is_neg, t_min }
+        Self { origin: ray.origin.into(), inv_dir: inv_dir.into(), neg, dir_is_neg, t_min }
     }
 
     /// The slab test: the parameter interval [t_near, t_far] of the ray inside `b`,
@@ -200,20 +203,42 @@ impl BoxRay {
         if t_near <= t_far { t_near } else { f32::INFINITY }
     }
 
+    /// The three slabs at once, in SIMD lanes. NaN lanes (0·∞) are dropped by taking
+    /// `lanes.max(splat(t_min))` and `lanes.min(splat(t_max))`: with a NaN in `self`, both
+    /// the SSE instruction (`maxps` returns its second operand) and the scalar fallback
+    /// (`f32::max` returns the number) give the non-NaN bound. A NaN t_min (an invalid
+    /// ray) propagates under SSE; the scalar path checks validity instead.
     #[inline(always)]
     fn slabs(&self, b: &Aabb, t_max: f32) -> (f32, f32) {
-        let corners = [b.min, b.max];
-        let near_x = (corners[self.dir_is_neg[0]].x - self.origin.x) * self.inv_dir.x;
-        let far_x = (corners[1 - self.dir_is_neg[0]].x - self.origin.x) * self.inv_dir.x;
-        let near_y = (corners[self.dir_is_neg[1]].y - self.origin.y) * self.inv_dir.y;
-        let far_y = (corners[1 - self.dir_is_neg[1]].y - self.origin.y) * self.inv_dir.y;
-        let near_z = (corners[self.dir_is_neg[2]].z - self.origin.z) * self.inv_dir.z;
-        let far_z = (corners[1 - self.dir_is_neg[2]].z - self.origin.z) * self.inv_dir.z;
-        // The accumulator is the second operand, so a NaN slab value is discarded.
-        let t_near = max_or_second(near_x, max_or_second(near_y, max_or_second(near_z, self.t_min)));
-        let slab_far = min_or_second(far_x, min_or_second(far_y, min_or_second(far_z, f32::INFINITY)));
-        let t_far = min_or_second(slab_far * SLAB_FAR_SCALE, t_max);
+        let (min, max) = (Vec3A::from(b.min), Vec3A::from(b.max));
+        let near = Vec3A::select(self.neg, max, min);
+        let far = Vec3A::select(self.neg, min, max);
+        let t_near = ((near - self.origin) * self.inv_dir).max(Vec3A::splat(self.t_min)).max_element();
+        let t_far =
+            ((far - self.origin) * self.inv_dir * SLAB_FAR_SCALE).min(Vec3A::splat(t_max)).min_element();
+        if self.t_min.is_nan() {
+            return (f32::INFINITY, f32::NEG_INFINITY);
+        }
         (t_near, t_far)
+    }
+
+    /// The slab test one axis at a time, in plain scalar code: the reference the SIMD
+    /// [`BoxRay::hit_interval`] is tested against.
+    #[must_use]
+    pub fn hit_interval_scalar(&self, b: &Aabb, t_max: f32) -> Option<Interval> {
+        let corners = [b.min, b.max];
+        let (o, inv) = (Vec3::from(self.origin), Vec3::from(self.inv_dir));
+        let mut t_near = self.t_min;
+        let mut t_far = f32::INFINITY;
+        for a in 0..3 {
+            let near = (corners[self.dir_is_neg[a]][a] - o[a]) * inv[a];
+            let far = (corners[1 - self.dir_is_neg[a]][a] - o[a]) * inv[a];
+            // The accumulator is the second operand, so a NaN slab value is discarded.
+            t_near = max_or_second(near, t_near);
+            t_far = min_or_second(far, t_far);
+        }
+        let t_far = min_or_second(t_far * SLAB_FAR_SCALE, t_max);
+        if t_near <= t_far { Some(Interval::new(t_near, t_far)) } else { None }
     }
 }
 
@@ -330,6 +355,32 @@ mod tests {
         let target = Vec3::new(1e5, 1e5, 1e5 + 0.5);
         let r = Ray::new(o, target - o);
         assert!(b.intersect(&r).is_some());
+    }
+
+    #[test]
+    fn simd_slab_test_matches_the_scalar_reference() {
+        // Seeded boxes and rays, with zero direction components and origins on planes.
+        let mut state = 0x5EEDu64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 40) as f32 / (1u64 << 24) as f32) * 4.0 - 2.0
+        };
+        for i in 0..200_000 {
+            let a = Vec3::new(next(), next(), next());
+            let b = a + Vec3::new(next().abs(), next().abs(), next().abs()) * 0.5;
+            let bx = Aabb::new(a, b);
+            let mut o = Vec3::new(next(), next(), next()) * 2.0;
+            let mut d = Vec3::new(next(), next(), next());
+            if i % 5 == 0 {
+                d[i % 3] = if i % 2 == 0 { 0.0 } else { -0.0 };
+            }
+            if i % 7 == 0 {
+                o[(i / 7) % 3] = if i % 2 == 0 { a[(i / 7) % 3] } else { b[(i / 7) % 3] };
+            }
+            let t_max = if i % 3 == 0 { next().abs() * 3.0 } else { f32::INFINITY };
+            let r = BoxRay::new(&Ray::with_interval(o, d, 0.0, t_max));
+            assert_eq!(r.hit_interval(&bx, t_max), r.hit_interval_scalar(&bx, t_max), "{o} {d} {bx:?}");
+        }
     }
 
     #[test]

@@ -90,16 +90,30 @@ pub fn moller_trumbore(ray: &Ray, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> O
 /// A ray prepared for the watertight test: the axis permutation and shear that map the
 /// ray onto the +z axis (Woop, Benthin & Wald 2013, "Watertight Ray/Triangle
 /// Intersection", JCGT 2(1), §3, fig. 5 lines 1–14).
+///
+/// The paper also swaps kx and ky when d[kz] < 0, to keep the triangle's winding for
+/// back-face culling. Both faces count here, and the swap only negates U, V, W, the
+/// determinant and T together (exactly: a − b = −(b − a) in IEEE arithmetic), so t, u
+/// and v are the same without it.
 #[derive(Clone, Copy, Debug)]
 pub struct WatertightRay {
     origin: Vec3,
-    kx: usize,
-    ky: usize,
     kz: usize,
     sx: f32,
     sy: f32,
     sz: f32,
     t_min: f32,
+}
+
+/// Vertex components permuted so that the ray's dominant axis comes last:
+/// (x, y, z) for kz = 2, (y, z, x) for kz = 0, (z, x, y) for kz = 1.
+#[inline(always)]
+fn permute<const KZ: usize>(v: Vec3) -> (f32, f32, f32) {
+    match KZ {
+        0 => (v.y, v.z, v.x),
+        1 => (v.z, v.x, v.y),
+        _ => (v.x, v.y, v.z),
+    }
 }
 
 impl WatertightRay {
@@ -116,24 +130,11 @@ impl WatertightRay {
         } else {
             2
         };
-        let mut kx = if kz == 2 { 0 } else { kz + 1 };
-        let mut ky = if kx == 2 { 0 } else { kx + 1 };
-        // Swap to preserve the winding of the triangle.
-        if ray.dir[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
+        let kx = if kz == 2 { 0 } else { kz + 1 };
+        let ky = if kx == 2 { 0 } else { kx + 1 };
         let dz = ray.dir[kz];
         let t_min = if ray.is_valid() { ray.t_min } else { f32::NAN };
-        Self {
-            origin: ray.origin,
-            kx,
-            ky,
-            kz,
-            sx: ray.dir[kx] / dz,
-            sy: ray.dir[ky] / dz,
-            sz: 1.0 / dz,
-            t_min,
-        }
+        Self { origin: ray.origin, kz, sx: ray.dir[kx] / dz, sy: ray.dir[ky] / dz, sz: 1.0 / dz, t_min }
     }
 
     /// The watertight test (Woop et al. 2013, fig. 5): translate the vertices to the ray
@@ -142,19 +143,28 @@ impl WatertightRay {
     /// again in `f64`, so a ray through a shared edge is claimed by at least one of the
     /// two triangles. Hits closer than the error bound of t are rejected as unreliable
     /// (pbrt-v4, §6.8.7, "Robust triangle intersections").
-    #[inline]
+    #[inline(always)]
     #[must_use]
     pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<TriangleHit> {
-        let (kx, ky, kz) = (self.kx, self.ky, self.kz);
-        let a = p0 - self.origin;
-        let b = p1 - self.origin;
-        let c = p2 - self.origin;
-        let ax = a[kx] - self.sx * a[kz];
-        let ay = a[ky] - self.sy * a[kz];
-        let bx = b[kx] - self.sx * b[kz];
-        let by = b[ky] - self.sy * b[kz];
-        let cx = c[kx] - self.sx * c[kz];
-        let cy = c[ky] - self.sy * c[kz];
+        // One predictable branch per test selects the kernel with static component access.
+        match self.kz {
+            0 => self.intersect_k::<0>(p0, p1, p2, t_max),
+            1 => self.intersect_k::<1>(p0, p1, p2, t_max),
+            _ => self.intersect_k::<2>(p0, p1, p2, t_max),
+        }
+    }
+
+    #[inline(always)]
+    fn intersect_k<const KZ: usize>(&self, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<TriangleHit> {
+        let (a0, a1, a2) = permute::<KZ>(p0 - self.origin);
+        let (b0, b1, b2) = permute::<KZ>(p1 - self.origin);
+        let (c0, c1, c2) = permute::<KZ>(p2 - self.origin);
+        let ax = a0 - self.sx * a2;
+        let ay = a1 - self.sy * a2;
+        let bx = b0 - self.sx * b2;
+        let by = b1 - self.sy * b2;
+        let cx = c0 - self.sx * c2;
+        let cy = c1 - self.sy * c2;
 
         let mut u = cx * by - cy * bx;
         let mut v = ax * cy - ay * cx;
@@ -168,16 +178,16 @@ impl WatertightRay {
         // Both faces: the edge functions must not have mixed signs (NaN fails both tests).
         let any_neg = u < 0.0 || v < 0.0 || w < 0.0;
         let any_pos = u > 0.0 || v > 0.0 || w > 0.0;
-        if (any_neg && any_pos) || !(u.is_finite() && v.is_finite() && w.is_finite()) {
+        if any_neg && any_pos {
             return None;
         }
         let det = u + v + w;
-        if det == 0.0 {
+        if det == 0.0 || !det.is_finite() {
             return None;
         }
-        let az = self.sz * a[kz];
-        let bz = self.sz * b[kz];
-        let cz = self.sz * c[kz];
+        let az = self.sz * a2;
+        let bz = self.sz * b2;
+        let cz = self.sz * c2;
         let t_scaled = u * az + v * bz + w * cz;
         let inv_det = 1.0 / det;
         let t = t_scaled * inv_det;

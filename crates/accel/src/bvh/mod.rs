@@ -7,8 +7,10 @@ mod binning;
 mod build;
 mod node;
 mod traverse;
+mod wide;
 
 pub use node::BvhNode;
+pub use wide::Node4;
 
 use crate::counters::{NoCounter, TraversalCounters};
 use crate::packed::PackedPrim;
@@ -23,6 +25,7 @@ use whitted_geom::{Ray, TriangleTest};
 
 /// The deepest a BVH may grow; a node at this depth becomes a leaf.
 pub const MAX_DEPTH: usize = 64;
+pub use binning::MAX_BINS;
 
 /// How a node's primitives are divided between its children.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -48,6 +51,29 @@ impl BvhSplit {
     }
 }
 
+/// The node layout the BVH's queries walk.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BvhLayout {
+    /// The binary tree of 32-byte nodes, near child first by the sign of the ray
+    /// direction on the split axis.
+    Binary,
+    /// The binary tree collapsed to 4-wide nodes tested with SIMD, children visited
+    /// nearest first.
+    #[default]
+    Wide4,
+}
+
+impl BvhLayout {
+    /// The name used on the command line.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Binary => "binary",
+            Self::Wide4 => "wide4",
+        }
+    }
+}
+
 /// BVH build settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BvhParams {
@@ -61,6 +87,8 @@ pub struct BvhParams {
     pub t_isect: f32,
     /// Nodes with at most this many primitives are always leaves.
     pub leaf_size: usize,
+    /// The layout queries walk.
+    pub layout: BvhLayout,
 }
 
 impl Default for BvhParams {
@@ -68,7 +96,14 @@ impl Default for BvhParams {
     /// single-primitive leaves allowed (see `docs/accel.md` for the measurements behind
     /// the bin count and leaf size).
     fn default() -> Self {
-        Self { split: BvhSplit::Sah, bins: 16, t_trav: 0.125, t_isect: 1.0, leaf_size: 1 }
+        Self {
+            split: BvhSplit::Sah,
+            bins: 16,
+            t_trav: 0.125,
+            t_isect: 1.0,
+            leaf_size: 1,
+            layout: BvhLayout::Wide4,
+        }
     }
 }
 
@@ -77,6 +112,8 @@ impl Default for BvhParams {
 pub struct Bvh {
     source: Arc<PrimitiveSet>,
     nodes: Vec<BvhNode>,
+    /// The same tree collapsed to 4-wide nodes (empty for the binary layout).
+    wide: Vec<Node4>,
     /// The primitives in leaf order.
     prims: Vec<PackedPrim>,
     test: TriangleTest,
@@ -98,9 +135,11 @@ impl Bvh {
             .collect();
         let (nodes, depth) = build::build(&mut build_prims, params);
         let packed: Vec<PackedPrim> = build_prims.iter().map(|p| PackedPrim::new(&prims, p.id)).collect();
+        let wide = if params.layout == BvhLayout::Wide4 { wide::collapse(&nodes) } else { Vec::new() };
         let mut bvh = Self {
             test: prims.triangle_test(),
             nodes,
+            wide,
             prims: packed,
             params: *params,
             stats: AccelStats::default(),
@@ -147,6 +186,75 @@ impl Bvh {
             memory_bytes: self.nodes.len() * size_of::<BvhNode>()
                 + self.prims.len() * size_of::<PackedPrim>(),
             sah_cost,
+        }
+    }
+}
+
+impl Bvh {
+    /// The 4-wide layout covers every primitive slot exactly once, each child box holds
+    /// what lies below it, and children come after their parent.
+    fn validate_wide(&self) -> Result<(), ValidationError> {
+        if self.params.layout != BvhLayout::Wide4 {
+            return Ok(());
+        }
+        let n = self.prims.len();
+        if n == 0 {
+            return if self.wide.is_empty() {
+                Ok(())
+            } else {
+                Err(ValidationError::Structure("wide nodes without primitives".into()))
+            };
+        }
+        let mut covered = vec![false; n];
+        let mut stack = vec![(0usize, None::<whitted_geom::Aabb>)];
+        while let Some((i, parent_box)) = stack.pop() {
+            let node = self
+                .wide
+                .get(i)
+                .ok_or_else(|| ValidationError::Structure(format!("wide node {i} out of range")))?;
+            for slot in 0..4 {
+                let b = node.child_bounds(slot);
+                if b.is_empty() {
+                    continue;
+                }
+                if let Some(p) = parent_box
+                    && !p.contains_box(&b)
+                {
+                    return Err(ValidationError::Bounds {
+                        node: i,
+                        what: format!("wide child {slot} outside its parent's box"),
+                    });
+                }
+                let (child, count) = node.child(slot);
+                if count == 0 {
+                    if child as usize <= i {
+                        return Err(ValidationError::Structure(format!(
+                            "wide node {i}: child {child} not after it"
+                        )));
+                    }
+                    stack.push((child as usize, Some(b)));
+                } else {
+                    let (first, count) = (child as usize, count as usize);
+                    for k in first..first + count {
+                        let c = covered.get_mut(k).ok_or_else(|| {
+                            ValidationError::Structure(format!("wide leaf reaches slot {k}"))
+                        })?;
+                        if std::mem::replace(c, true) {
+                            return Err(ValidationError::Structure(format!("slot {k} in two wide leaves")));
+                        }
+                        if !b.contains_box(&self.source.bounds(self.prims[k].id())) {
+                            return Err(ValidationError::Bounds {
+                                node: i,
+                                what: format!("primitive {} outside its wide leaf", self.prims[k].id()),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        match covered.iter().position(|c| !c) {
+            Some(k) => Err(ValidationError::Structure(format!("slot {k} in no wide leaf"))),
+            None => Ok(()),
         }
     }
 }
@@ -237,6 +345,7 @@ impl Accel for Bvh {
         if let Some(k) = covered.iter().position(|c| !c) {
             return Err(ValidationError::Structure(format!("primitive slot {k} in no leaf")));
         }
+        self.validate_wide()?;
         if max_depth != self.stats.depth || max_depth > MAX_DEPTH {
             return Err(ValidationError::Structure(format!(
                 "depth {max_depth}, recorded {}",

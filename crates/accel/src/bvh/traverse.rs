@@ -1,95 +1,137 @@
 //! BVH traversal: front to back by the sign of the ray direction on each node's split
-//! axis, with an explicit stack, shrinking t_max at every hit (pbrt-v4 §7.3.5).
+//! axis (pbrt-v4 §7.3.5), with an explicit stack, shrinking t_max at every hit.
+//!
+//! Both children's boxes are tested at their parent, so the two box loads overlap in
+//! memory and a child the ray misses is never pushed or fetched again; the stack keeps
+//! each pushed child's entry distance, so a child beyond a hit found meanwhile is skipped
+//! when popped.
 
-use super::Bvh;
+use super::{Bvh, BvhLayout, wide};
 use crate::counters::Counter;
 use crate::packed::{any_in, closest_in};
 use crate::primitive::{Hit, RayQuery};
+use crate::stack::Stack;
 use whitted_geom::Ray;
 
 /// Deep enough for any tree the builder makes: it stops splitting at depth 64, and a
 /// path of depth d leaves at most d nodes on the stack.
 const STACK: usize = super::MAX_DEPTH + 1;
 
+/// How a leaf's primitives are tested: returns true to stop the walk.
+trait LeafVisitor<C: Counter> {
+    fn leaf(&mut self, bvh: &Bvh, first: usize, count: usize, q: &RayQuery, c: &mut C) -> bool;
+    fn t_max(&self) -> f32;
+}
+
+struct Closest {
+    best: Option<Hit>,
+    t_max: f32,
+}
+
+impl<C: Counter> LeafVisitor<C> for Closest {
+    #[inline(always)]
+    fn leaf(&mut self, bvh: &Bvh, first: usize, count: usize, q: &RayQuery, c: &mut C) -> bool {
+        closest_in(&bvh.prims[first..first + count], q, &mut self.t_max, &mut self.best, c);
+        false
+    }
+    #[inline(always)]
+    fn t_max(&self) -> f32 {
+        self.t_max
+    }
+}
+
+struct Any {
+    t_max: f32,
+}
+
+impl<C: Counter> LeafVisitor<C> for Any {
+    #[inline(always)]
+    fn leaf(&mut self, bvh: &Bvh, first: usize, count: usize, q: &RayQuery, c: &mut C) -> bool {
+        any_in(&bvh.prims[first..first + count], q, self.t_max, c)
+    }
+    #[inline(always)]
+    fn t_max(&self) -> f32 {
+        self.t_max
+    }
+}
+
 impl Bvh {
-    pub(crate) fn closest<C: Counter>(&self, ray: &Ray, c: &mut C) -> Option<Hit> {
-        if !ray.is_valid() || self.nodes.is_empty() {
-            return None;
+    /// The walk shared by both queries; returns whether the visitor stopped it.
+    #[inline(always)]
+    fn walk<C: Counter, V: LeafVisitor<C>>(&self, q: &RayQuery, v: &mut V, c: &mut C) -> bool {
+        let Some(root) = self.nodes.first() else { return false };
+        c.node();
+        if q.boxes.entry(&root.bounds, v.t_max()) == f32::INFINITY {
+            return false;
         }
-        let q = RayQuery::new(ray, self.test);
-        let mut t_max = ray.t_max;
-        let mut best = None;
-        let mut stack = [0u32; STACK];
-        let mut sp = 0usize;
-        let mut index = 0u32;
+        let mut stack: Stack<(u32, f32), STACK> = Stack::new();
+        let mut index = 0usize;
         loop {
-            let node = &self.nodes[index as usize];
-            c.node();
-            if q.boxes.entry(&node.bounds, t_max) < f32::INFINITY {
-                if node.is_leaf() {
-                    let first = node.offset() as usize;
-                    closest_in(
-                        &self.prims[first..first + node.count() as usize],
-                        &q,
-                        &mut t_max,
-                        &mut best,
-                        c,
-                    );
-                } else {
-                    // Visit first the child on the side the ray comes from.
-                    let (near, far) = if q.boxes.dir_is_neg[node.axis()] == 1 {
-                        (node.offset(), index + 1)
+            let node = &self.nodes[index];
+            if node.is_leaf() {
+                if v.leaf(self, node.offset() as usize, node.count() as usize, q, c) {
+                    return true;
+                }
+            } else {
+                let (left, right) = (index + 1, node.offset() as usize);
+                let t_max = v.t_max();
+                let t_left = q.boxes.entry(&self.nodes[left].bounds, t_max);
+                let t_right = q.boxes.entry(&self.nodes[right].bounds, t_max);
+                let (hit_left, hit_right) = (t_left < f32::INFINITY, t_right < f32::INFINITY);
+                if hit_left && hit_right {
+                    // The child on the side the ray comes from first.
+                    let (near, far, t_far) = if q.boxes.dir_is_neg[node.axis()] == 1 {
+                        (right, left, t_left)
                     } else {
-                        (index + 1, node.offset())
+                        (left, right, t_right)
                     };
-                    stack[sp] = far;
-                    sp += 1;
+                    stack.push((far as u32, t_far));
                     index = near;
+                    c.node();
+                    continue;
+                } else if hit_left || hit_right {
+                    index = if hit_left { left } else { right };
+                    c.node();
                     continue;
                 }
             }
-            if sp == 0 {
-                return best;
+            // Pop the next child still in front of the closest hit so far.
+            loop {
+                let Some((next, t_entry)) = stack.pop() else { return false };
+                if t_entry <= v.t_max() {
+                    index = next as usize;
+                    c.node();
+                    break;
+                }
             }
-            sp -= 1;
-            index = stack[sp];
         }
     }
 
+    pub(crate) fn closest<C: Counter>(&self, ray: &Ray, c: &mut C) -> Option<Hit> {
+        if !ray.is_valid() {
+            return None;
+        }
+        let q = RayQuery::new(ray, self.test);
+        if self.params.layout == BvhLayout::Wide4 {
+            let mut v = wide::Closest { best: None, t_max: ray.t_max };
+            wide::walk(&self.wide, &self.prims, &q, &mut v, c);
+            return v.best;
+        }
+        let mut v = Closest { best: None, t_max: ray.t_max };
+        self.walk(&q, &mut v, c);
+        v.best
+    }
+
     pub(crate) fn any<C: Counter>(&self, ray: &Ray, c: &mut C) -> bool {
-        if !ray.is_valid() || self.nodes.is_empty() {
+        if !ray.is_valid() {
             return false;
         }
         let q = RayQuery::new(ray, self.test);
-        let mut stack = [0u32; STACK];
-        let mut sp = 0usize;
-        let mut index = 0u32;
-        loop {
-            let node = &self.nodes[index as usize];
-            c.node();
-            if q.boxes.entry(&node.bounds, ray.t_max) < f32::INFINITY {
-                if node.is_leaf() {
-                    let first = node.offset() as usize;
-                    if any_in(&self.prims[first..first + node.count() as usize], &q, ray.t_max, c) {
-                        return true;
-                    }
-                } else {
-                    let (near, far) = if q.boxes.dir_is_neg[node.axis()] == 1 {
-                        (node.offset(), index + 1)
-                    } else {
-                        (index + 1, node.offset())
-                    };
-                    stack[sp] = far;
-                    sp += 1;
-                    index = near;
-                    continue;
-                }
-            }
-            if sp == 0 {
-                return false;
-            }
-            sp -= 1;
-            index = stack[sp];
+        if self.params.layout == BvhLayout::Wide4 {
+            let mut v = wide::Any { t_max: ray.t_max, found: false };
+            wide::walk(&self.wide, &self.prims, &q, &mut v, c);
+            return v.found;
         }
+        self.walk(&q, &mut Any { t_max: ray.t_max }, c)
     }
 }

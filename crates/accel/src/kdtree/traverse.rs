@@ -5,6 +5,7 @@ use super::KdTree;
 use crate::counters::Counter;
 use crate::packed::{any_in, closest_in};
 use crate::primitive::{Hit, RayQuery};
+use crate::stack::Stack;
 use whitted_geom::Ray;
 
 /// Deeper than any tree: the depth limit round(8 + 1.3·log₂ N) is 50 for N = 2³².
@@ -29,8 +30,7 @@ impl KdTree {
     ) {
         let Some(span) = q.boxes.hit_interval(&self.bounds, q.ray.t_max) else { return };
         let (o, inv) = (q.ray.origin, q.boxes.inv_dir);
-        let mut todo = [Todo::default(); STACK];
-        let mut top = 0usize;
+        let mut todo: Stack<Todo, STACK> = Stack::new();
         let (mut index, mut t_min, mut t_max) = (0u32, span.lo, span.hi);
         loop {
             let node = self.nodes[index as usize];
@@ -54,26 +54,21 @@ impl KdTree {
                 };
                 if t_plane.is_nan() {
                     // The ray lies in the plane: both sides, over the whole interval.
-                    todo[top] = Todo { node: second, t_min, t_max };
-                    top += 1;
+                    todo.push(Todo { node: second, t_min, t_max });
                     index = first;
                 } else if t_plane > t_max || t_plane < 0.0 {
                     index = first;
                 } else if t_plane < t_min {
                     index = second;
                 } else {
-                    todo[top] = Todo { node: second, t_min: t_plane, t_max };
-                    top += 1;
+                    todo.push(Todo { node: second, t_min: t_plane, t_max });
                     index = first;
                     t_max = t_plane;
                 }
                 continue;
             }
-            if top == 0 {
-                return;
-            }
-            top -= 1;
-            Todo { node: index, t_min, t_max } = todo[top];
+            let Some(next) = todo.pop() else { return };
+            Todo { node: index, t_min, t_max } = next;
         }
     }
 

@@ -1,0 +1,228 @@
+//! NumPy `.npy` arrays of rays and hits, for `whitted trace` and the benchmarks.
+//!
+//! Rays are a float32 array of shape (N, 8), one row `ox oy oz tmin dx dy dz tmax` per ray
+//! (Embree's `RTCRay` layout). Hits are a float64 array of shape (N, 4), `t u v prim`, with
+//! t = +∞ and prim = −1 on a miss; occlusion answers are a uint8 array of shape (N,).
+
+use crate::error::FormatError;
+use npyz::{DType, TypeChar, WriterBuilder};
+use std::io::BufWriter;
+use std::path::Path;
+use whitted_geom::{Ray, Vec3};
+
+fn describe(dtype: &DType) -> String {
+    match dtype {
+        DType::Plain(t) => {
+            let kind = match t.type_char() {
+                TypeChar::Float => "float",
+                TypeChar::Int => "int",
+                TypeChar::Uint => "uint",
+                TypeChar::Bool => "bool",
+                _ => return format!("dtype {t}"),
+            };
+            format!("{kind}{}", t.size_field() * 8)
+        }
+        other => format!("dtype {}", other.descr()),
+    }
+}
+
+fn shape_text(shape: &[u64]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!("({})", shape.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// Reads a (N, 8) float32 ray array.
+///
+/// # Errors
+/// The file cannot be read, is not an `.npy` array, has another dtype or shape, is in
+/// Fortran order, or holds fewer values than its header says.
+pub fn read_rays(path: &Path) -> Result<Vec<Ray>, FormatError> {
+    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, &e))?;
+    let npy = npyz::NpyFile::new(&bytes[..])
+        .map_err(|e| FormatError::invalid(path, format!("not a NumPy .npy array: {e}")))?;
+    let expected = "expected a float32 array of shape (N, 8): rows of ox oy oz tmin dx dy dz tmax";
+    let dtype = npy.dtype();
+    let is_f32 = matches!(&dtype, DType::Plain(t) if t.type_char() == TypeChar::Float && t.size_field() == 4);
+    let shape = npy.shape().to_vec();
+    if !is_f32 || shape.len() != 2 || shape[1] != 8 {
+        return Err(FormatError::invalid(
+            path,
+            format!("{expected}, found {} {}", describe(&dtype), shape_text(&shape)),
+        ));
+    }
+    if npy.order() != npyz::Order::C {
+        return Err(FormatError::invalid(
+            path,
+            "the array is in Fortran order; save it C-contiguous (np.ascontiguousarray)",
+        ));
+    }
+    // Never trust the header: the data must be in the file before anything is allocated.
+    let n = shape[0] as usize;
+    if (n as u128) * 32 > bytes.len() as u128 {
+        return Err(FormatError::invalid(
+            path,
+            format!("the header says {n} rays but the file is truncated"),
+        ));
+    }
+    let values: Vec<f32> = npy
+        .into_vec()
+        .map_err(|e| FormatError::invalid(path, format!("the file is truncated or corrupt: {e}")))?;
+    if values.len() != n * 8 {
+        return Err(FormatError::invalid(
+            path,
+            format!("the header says {n} rays but the file holds {} values", values.len()),
+        ));
+    }
+    Ok(values
+        .chunks_exact(8)
+        .map(|r| Ray::with_interval(Vec3::new(r[0], r[1], r[2]), Vec3::new(r[4], r[5], r[6]), r[3], r[7]))
+        .collect())
+}
+
+fn io(path: &Path, e: std::io::Error) -> FormatError {
+    FormatError::io(path, &e)
+}
+
+/// Writes rays as a (N, 8) float32 array.
+///
+/// # Errors
+/// The file cannot be written.
+pub fn write_rays(path: &Path, rays: &[Ray]) -> Result<(), FormatError> {
+    let file = BufWriter::new(std::fs::File::create(path).map_err(|e| io(path, e))?);
+    let mut w = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&[rays.len() as u64, 8])
+        .writer(file)
+        .begin_nd()
+        .map_err(|e| io(path, e))?;
+    for r in rays {
+        let row = [r.origin.x, r.origin.y, r.origin.z, r.t_min, r.dir.x, r.dir.y, r.dir.z, r.t_max];
+        for v in &row {
+            w.push(v).map_err(|e| io(path, e))?;
+        }
+    }
+    w.finish().map_err(|e| io(path, e))
+}
+
+/// Writes triangles as a (T, 3, 3) float32 array: per triangle, its three vertices.
+///
+/// # Errors
+/// The file cannot be written.
+pub fn write_triangles(path: &Path, triangles: &[[Vec3; 3]]) -> Result<(), FormatError> {
+    let file = BufWriter::new(std::fs::File::create(path).map_err(|e| io(path, e))?);
+    let mut w = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&[triangles.len() as u64, 3, 3])
+        .writer(file)
+        .begin_nd()
+        .map_err(|e| io(path, e))?;
+    for t in triangles {
+        for v in t {
+            for c in v.to_array() {
+                w.push(&c).map_err(|e| io(path, e))?;
+            }
+        }
+    }
+    w.finish().map_err(|e| io(path, e))
+}
+
+/// Writes hits as a (N, 4) float64 array of `t u v prim`.
+///
+/// # Errors
+/// The file cannot be written.
+pub fn write_hits(path: &Path, hits: &[[f64; 4]]) -> Result<(), FormatError> {
+    let file = BufWriter::new(std::fs::File::create(path).map_err(|e| io(path, e))?);
+    let mut w = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&[hits.len() as u64, 4])
+        .writer(file)
+        .begin_nd()
+        .map_err(|e| io(path, e))?;
+    for h in hits {
+        for v in h {
+            w.push(v).map_err(|e| io(path, e))?;
+        }
+    }
+    w.finish().map_err(|e| io(path, e))
+}
+
+/// Writes occlusion answers as a (N,) uint8 array.
+///
+/// # Errors
+/// The file cannot be written.
+pub fn write_occluded(path: &Path, occluded: &[u8]) -> Result<(), FormatError> {
+    let file = BufWriter::new(std::fs::File::create(path).map_err(|e| io(path, e))?);
+    let mut w = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(&[occluded.len() as u64])
+        .writer(file)
+        .begin_nd()
+        .map_err(|e| io(path, e))?;
+    for v in occluded {
+        w.push(v).map_err(|e| io(path, e))?;
+    }
+    w.finish().map_err(|e| io(path, e))
+}
+
+/// Reads a float64 array of any shape, returning its shape and values (for tests and
+/// scripts that check `whitted trace` output).
+///
+/// # Errors
+/// The file cannot be read or is not a float64 `.npy` array.
+pub fn read_f64(path: &Path) -> Result<(Vec<u64>, Vec<f64>), FormatError> {
+    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, &e))?;
+    let npy = npyz::NpyFile::new(&bytes[..])
+        .map_err(|e| FormatError::invalid(path, format!("not a NumPy .npy array: {e}")))?;
+    let shape = npy.shape().to_vec();
+    let n: u128 = shape.iter().map(|&s| u128::from(s)).product();
+    if n * 8 > bytes.len() as u128 {
+        return Err(FormatError::invalid(path, "the file is truncated"));
+    }
+    let values = npy.into_vec::<f64>().map_err(|e| FormatError::invalid(path, e.to_string()))?;
+    Ok((shape, values))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("whitted-npy-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    #[test]
+    fn rays_round_trip() {
+        let rays = vec![
+            Ray::with_interval(Vec3::new(1.0, 2.0, 3.0), Vec3::new(0.0, 0.0, -1.0), 0.5, 10.0),
+            Ray::new(Vec3::ZERO, Vec3::X),
+        ];
+        let p = temp("rays.npy");
+        write_rays(&p, &rays).unwrap();
+        assert_eq!(read_rays(&p).unwrap(), rays);
+    }
+
+    #[test]
+    fn wrong_dtype_shape_and_truncation_are_named() {
+        let p = temp("hits.npy");
+        write_hits(&p, &[[1.0, 0.0, 0.0, 3.0]]).unwrap();
+        let e = read_rays(&p).unwrap_err().to_string();
+        assert!(
+            e.contains("expected a float32 array of shape (N, 8)") && e.contains("found float64 (1, 4)"),
+            "{e}"
+        );
+        let p = temp("occ.npy");
+        write_occluded(&p, &[1, 0, 1]).unwrap();
+        assert!(read_rays(&p).unwrap_err().to_string().contains("found uint8 (3,)"));
+        let p = temp("trunc.npy");
+        write_rays(&p, &[Ray::new(Vec3::ZERO, Vec3::X); 10]).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        std::fs::write(&p, &bytes[..bytes.len() - 40]).unwrap();
+        assert!(read_rays(&p).unwrap_err().to_string().contains("truncated"));
+        std::fs::write(&p, b"not numpy at all").unwrap();
+        assert!(read_rays(&p).unwrap_err().to_string().contains("not a NumPy .npy array"));
+    }
+}

@@ -1,0 +1,116 @@
+#!/usr/bin/env python3
+"""Embree 4 (through embreex) and whitted on the same rays, in one run.
+
+    python3 -m venv scripts/.venv && scripts/.venv/bin/pip install -r scripts/requirements.txt
+    cargo build --release
+    scripts/.venv/bin/python scripts/compare-embree.py scenes/meshes/bunny.obj
+    scripts/.venv/bin/python scripts/compare-embree.py ../shared/data/meshes/dragon_vrip.ply.gz
+
+1. `whitted bench INPUT --export-rays DIR` writes the ray sets (primary, incoherent,
+   shadow) and the triangles as .npy files.
+2. Embree traces each set (closest hit, then occlusion) single-threaded, in its fast mode
+   (`EmbreeScene(robust=False)`) and, for reference, its robust mode; the median of
+   `--repeat` runs is kept. Each call goes through embreex's Python binding, which
+   converts the arrays: that overhead is part of Embree's figure here.
+3. `whitted bench INPUT --rays-dir DIR --single-only` traces the same files.
+4. The ratios whitted / Embree are printed per ray set, for each whitted structure and for
+   the best one, and how often the two disagree on hit or miss.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+from embreex import rtcore_scene as rtcs
+from embreex.mesh_construction import TriangleMesh
+
+SETS = ["primary", "incoherent", "shadow"]
+
+
+def embree_rate(scene, rays, query, repeat):
+    origins = np.ascontiguousarray(rays[:, 0:3])
+    dirs = np.ascontiguousarray(rays[:, 4:7])
+    tmax = np.ascontiguousarray(rays[:, 7])
+    tmax = np.where(np.isfinite(tmax), tmax, 1e30).astype(np.float32)
+    out = None
+    times = []
+    for _ in range(repeat + 1):
+        start = time.perf_counter()
+        if query == "closest":
+            out = scene.run(origins, dirs, dists=tmax.copy(), output=1)
+        else:
+            out = scene.run(origins, dirs, dists=tmax.copy(), query="OCCLUDED")
+        times.append(time.perf_counter() - start)
+    times = sorted(times[1:])
+    median = times[len(times) // 2]
+    hits = out["primID"] >= 0 if query == "closest" else np.asarray(out) != -1
+    return len(rays) / median * 1e-6, hits
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("input", help="a scene (.toml) or mesh (.obj, .ply, .gz) of triangles")
+    ap.add_argument("--whitted", default=os.path.join(os.path.dirname(__file__), "..", "target", "release", "whitted"))
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--accel", default="bvh,kdtree,grid")
+    ap.add_argument("--json", help="also write the comparison as JSON")
+    args = ap.parse_args()
+
+    with tempfile.TemporaryDirectory() as tmp:
+        subprocess.run([args.whitted, "bench", args.input, "--export-rays", tmp], check=True, stderr=subprocess.DEVNULL)
+        tris = np.load(os.path.join(tmp, "triangles.npy")).astype(np.float32)
+        rays = {s: np.load(os.path.join(tmp, f"{s}.npy")) for s in SETS}
+
+        embree = {}
+        hits = {}
+        for robust in (False, True):
+            scene = rtcs.EmbreeScene(robust=robust)
+            TriangleMesh(scene, tris)
+            mode = "robust" if robust else "fast"
+            for s in SETS:
+                for q in ("closest", "any"):
+                    rate, h = embree_rate(scene, rays[s], q, args.repeat)
+                    embree[(mode, s, q)] = rate
+                    if not robust:
+                        hits[(s, q)] = h
+
+        report_path = os.path.join(tmp, "whitted.json")
+        subprocess.run(
+            [args.whitted, "bench", args.input, "--rays-dir", tmp, "--single-only", "--repeat", str(args.repeat),
+             "--accel", args.accel, "--json", report_path],
+            check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        with open(report_path) as f:
+            report = json.load(f)
+
+    print(f"{args.input}: {len(tris)} triangles, single thread, median of {args.repeat} runs (Mrays/s)")
+    print(f"{'rays':<11} {'query':<8} {'embree fast':>12} {'embree robust':>14} "
+          + " ".join(f"{r['accel']:>9}" for r in report["results"]) + f" {'best/fast':>10}  hits differ")
+    out = []
+    for s in SETS:
+        for q in ("closest", "any"):
+            ours = {}
+            whitted_hits = None
+            for r in report["results"]:
+                st = next(x for x in r["sets"] if x["rays"] == s)
+                ours[r["accel"]] = st[q]["single_thread"]["median"]
+                whitted_hits = st[q]["hits"]
+            fast = embree[("fast", s, q)]
+            best = max(ours.values())
+            differ = abs(int(hits[(s, q)].sum()) - int(whitted_hits))
+            print(f"{s:<11} {q:<8} {fast:>12.2f} {embree[('robust', s, q)]:>14.2f} "
+                  + " ".join(f"{ours[a]:>9.2f}" for a in ours) + f" {best / fast:>9.2f}x  {differ}")
+            out.append({"rays": s, "query": q, "count": len(rays[s]), "embree_fast": fast,
+                        "embree_robust": embree[("robust", s, q)], "whitted": ours, "best_over_embree_fast": best / fast,
+                        "embree_hits": int(hits[(s, q)].sum()), "whitted_hits": whitted_hits})
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"input": args.input, "triangles": len(tris), "repeat": args.repeat, "results": out}, f, indent=2)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
