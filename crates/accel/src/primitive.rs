@@ -235,6 +235,20 @@ impl RayQuery {
         Self { ray: *ray, boxes: BoxRay::new(ray), watertight: WatertightRay::new(ray), test }
     }
 
+    /// The ray–triangle test in use.
+    #[inline(always)]
+    #[must_use]
+    pub fn test(&self) -> TriangleTest {
+        self.test
+    }
+
+    /// The ray prepared for the watertight test.
+    #[inline(always)]
+    #[must_use]
+    pub fn watertight(&self) -> &WatertightRay {
+        &self.watertight
+    }
+
     /// The triangle test: (t, u, v) for a hit with t in [t_min, t_max].
     #[inline(always)]
     #[must_use]

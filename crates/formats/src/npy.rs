@@ -184,6 +184,23 @@ pub fn read_f64(path: &Path) -> Result<(Vec<u64>, Vec<f64>), FormatError> {
     Ok((shape, values))
 }
 
+/// Reads a uint8 array of any shape, returning its shape and values.
+///
+/// # Errors
+/// The file cannot be read or is not a uint8 `.npy` array.
+pub fn read_u8(path: &Path) -> Result<(Vec<u64>, Vec<u8>), FormatError> {
+    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, &e))?;
+    let npy = npyz::NpyFile::new(&bytes[..])
+        .map_err(|e| FormatError::invalid(path, format!("not a NumPy .npy array: {e}")))?;
+    let shape = npy.shape().to_vec();
+    let n: u128 = shape.iter().map(|&s| u128::from(s)).product();
+    if n > bytes.len() as u128 {
+        return Err(FormatError::invalid(path, "the file is truncated"));
+    }
+    let values = npy.into_vec::<u8>().map_err(|e| FormatError::invalid(path, e.to_string()))?;
+    Ok((shape, values))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -13,6 +13,7 @@ pub mod offset;
 pub mod ray;
 pub mod sphere;
 pub mod triangle;
+pub mod triangle4;
 
 pub use aabb::{Aabb, BoxRay};
 pub use glam::Vec3;
@@ -21,3 +22,4 @@ pub use offset::{offset_ray_origin, spawn_ray, spawn_ray_to};
 pub use ray::Ray;
 pub use sphere::{Sphere, SphereHit};
 pub use triangle::{TriangleHit, TriangleTest, WatertightRay};
+pub use triangle4::Triangle4;

@@ -117,6 +117,34 @@ fn permute<const KZ: usize>(v: Vec3) -> (f32, f32, f32) {
 }
 
 impl WatertightRay {
+    /// The index of the ray direction's largest component.
+    #[inline(always)]
+    #[must_use]
+    pub fn kz(&self) -> usize {
+        self.kz
+    }
+
+    /// The ray origin.
+    #[inline(always)]
+    #[must_use]
+    pub fn origin(&self) -> Vec3 {
+        self.origin
+    }
+
+    /// The shear (S_x, S_y, S_z) of Woop et al. 2013, fig. 5.
+    #[inline(always)]
+    #[must_use]
+    pub fn shear(&self) -> (f32, f32, f32) {
+        (self.sx, self.sy, self.sz)
+    }
+
+    /// The start of the ray interval (NaN for an invalid ray).
+    #[inline(always)]
+    #[must_use]
+    pub fn t_min(&self) -> f32 {
+        self.t_min
+    }
+
     /// Prepares `ray`. An invalid ray (see [`Ray::is_valid`]) gets t_min = NaN: it never hits.
     #[inline]
     #[must_use]

@@ -10,7 +10,7 @@ mod traverse;
 mod wide;
 
 pub use node::BvhNode;
-pub use wide::Node4;
+pub use wide::{Block, Node4};
 
 use crate::counters::{NoCounter, TraversalCounters};
 use crate::packed::PackedPrim;
@@ -92,16 +92,17 @@ pub struct BvhParams {
 }
 
 impl Default for BvhParams {
-    /// Binned SAH with t_trav = 0.125 and t_isect = 1 (the mission's costs), 16 bins and
-    /// single-primitive leaves allowed (see `docs/accel.md` for the measurements behind
-    /// the bin count and leaf size).
+    /// Binned SAH with t_trav = 0.125 and t_isect = 1 (the mission's costs), 16 bins, and
+    /// nodes of up to 4 primitives kept as leaves, in the 4-wide layout. The leaf size of 4
+    /// matches the 4-triangle SIMD leaf test; `docs/accel.md` gives the measurements behind
+    /// it and the bin count.
     fn default() -> Self {
         Self {
             split: BvhSplit::Sah,
             bins: 16,
             t_trav: 0.125,
             t_isect: 1.0,
-            leaf_size: 1,
+            leaf_size: 4,
             layout: BvhLayout::Wide4,
         }
     }
@@ -111,11 +112,16 @@ impl Default for BvhParams {
 #[derive(Debug)]
 pub struct Bvh {
     source: Arc<PrimitiveSet>,
+    /// The binary layout: nodes in depth-first order and primitives in leaf order (both
+    /// empty for the wide layout, which keeps only what it walks).
     nodes: Vec<BvhNode>,
-    /// The same tree collapsed to 4-wide nodes (empty for the binary layout).
-    wide: Vec<Node4>,
-    /// The primitives in leaf order.
     prims: Vec<PackedPrim>,
+    /// The wide layout: 4-wide nodes and the leaves' blocks of up to four triangles.
+    wide: Vec<Node4>,
+    blocks: Vec<Block>,
+    /// The binary tree's node count and the finite primitives it was built over.
+    binary_nodes: usize,
+    finite: usize,
     test: TriangleTest,
     params: BvhParams,
     stats: AccelStats,
@@ -135,170 +141,69 @@ impl Bvh {
             .collect();
         let (nodes, depth) = build::build(&mut build_prims, params);
         let packed: Vec<PackedPrim> = build_prims.iter().map(|p| PackedPrim::new(&prims, p.id)).collect();
-        let wide = if params.layout == BvhLayout::Wide4 { wide::collapse(&nodes) } else { Vec::new() };
+        let mut stats = tree_stats(&nodes, params, depth);
+        let (binary_nodes, finite) = (nodes.len(), packed.len());
         let mut bvh = Self {
             test: prims.triangle_test(),
             nodes,
-            wide,
             prims: packed,
+            wide: Vec::new(),
+            blocks: Vec::new(),
+            binary_nodes,
+            finite,
             params: *params,
             stats: AccelStats::default(),
             source: prims,
         };
-        bvh.stats = bvh.compute_stats(start, depth);
+        if params.layout == BvhLayout::Wide4 {
+            let (wide, blocks) = wide::collapse(&bvh.nodes, &bvh.prims);
+            bvh.wide = wide;
+            bvh.blocks = blocks;
+            bvh.nodes = Vec::new();
+            bvh.prims = Vec::new();
+        }
+        stats.build_time = start.elapsed();
+        stats.primitives = bvh.source.len();
+        stats.dropped_primitives = bvh.source.len() - finite;
+        stats.memory_bytes = bvh.nodes.len() * size_of::<BvhNode>()
+            + bvh.prims.len() * size_of::<PackedPrim>()
+            + bvh.wide.len() * size_of::<Node4>()
+            + bvh.blocks.len() * size_of::<Block>();
+        bvh.stats = stats;
         bvh
     }
 
-    /// The nodes, in depth-first order.
+    /// The binary nodes in depth-first order (empty for the wide layout).
     #[must_use]
     pub fn nodes(&self) -> &[BvhNode] {
         &self.nodes
     }
 
-    fn compute_stats(&self, start: Instant, depth: usize) -> AccelStats {
-        let leaves: Vec<&BvhNode> = self.nodes.iter().filter(|n| n.is_leaf()).collect();
-        let root_area = self.nodes.first().map_or(0.0, |n| f64::from(n.bounds.surface_area()));
-        // SAH cost of the tree: Σ interior S(n)/S(root)·t_trav + Σ leaves S(l)/S(root)·N·t_isect.
-        let sah_cost = if root_area > 0.0 {
-            self.nodes
-                .iter()
-                .map(|n| {
-                    let p = f64::from(n.bounds.surface_area()) / root_area;
-                    if n.is_leaf() {
-                        p * f64::from(n.count()) * f64::from(self.params.t_isect)
-                    } else {
-                        p * f64::from(self.params.t_trav)
-                    }
-                })
-                .sum()
-        } else {
-            self.prims.len() as f64
-        };
-        AccelStats {
-            build_time: start.elapsed(),
-            primitives: self.source.len(),
-            dropped_primitives: self.source.len() - self.prims.len(),
-            nodes: self.nodes.len(),
-            leaves: leaves.len(),
-            depth,
-            primitive_references: self.prims.len(),
-            max_leaf_primitives: leaves.iter().map(|n| n.count() as usize).max().unwrap_or(0),
-            memory_bytes: self.nodes.len() * size_of::<BvhNode>()
-                + self.prims.len() * size_of::<PackedPrim>(),
-            sah_cost,
-        }
+    /// The 4-wide nodes (empty for the binary layout).
+    #[must_use]
+    pub fn wide_nodes(&self) -> &[Node4] {
+        &self.wide
     }
-}
 
-impl Bvh {
-    /// The 4-wide layout covers every primitive slot exactly once, each child box holds
-    /// what lies below it, and children come after their parent.
-    fn validate_wide(&self) -> Result<(), ValidationError> {
-        if self.params.layout != BvhLayout::Wide4 {
+    /// Every finite primitive exactly once among `ids`.
+    fn check_ids(&self, mut ids: Vec<u32>) -> Result<(), ValidationError> {
+        ids.sort_unstable();
+        let expected: Vec<u32> =
+            (0..self.source.len() as u32).filter(|&i| self.source.is_finite(i)).collect();
+        if ids == expected {
             return Ok(());
         }
-        let n = self.prims.len();
-        if n == 0 {
-            return if self.wide.is_empty() {
-                Ok(())
-            } else {
-                Err(ValidationError::Structure("wide nodes without primitives".into()))
-            };
+        if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+            return Err(ValidationError::Structure(format!("primitive {} in two leaves", w[0])));
         }
-        let mut covered = vec![false; n];
-        let mut stack = vec![(0usize, None::<whitted_geom::Aabb>)];
-        while let Some((i, parent_box)) = stack.pop() {
-            let node = self
-                .wide
-                .get(i)
-                .ok_or_else(|| ValidationError::Structure(format!("wide node {i} out of range")))?;
-            for slot in 0..4 {
-                let b = node.child_bounds(slot);
-                if b.is_empty() {
-                    continue;
-                }
-                if let Some(p) = parent_box
-                    && !p.contains_box(&b)
-                {
-                    return Err(ValidationError::Bounds {
-                        node: i,
-                        what: format!("wide child {slot} outside its parent's box"),
-                    });
-                }
-                let (child, count) = node.child(slot);
-                if count == 0 {
-                    if child as usize <= i {
-                        return Err(ValidationError::Structure(format!(
-                            "wide node {i}: child {child} not after it"
-                        )));
-                    }
-                    stack.push((child as usize, Some(b)));
-                } else {
-                    let (first, count) = (child as usize, count as usize);
-                    for k in first..first + count {
-                        let c = covered.get_mut(k).ok_or_else(|| {
-                            ValidationError::Structure(format!("wide leaf reaches slot {k}"))
-                        })?;
-                        if std::mem::replace(c, true) {
-                            return Err(ValidationError::Structure(format!("slot {k} in two wide leaves")));
-                        }
-                        if !b.contains_box(&self.source.bounds(self.prims[k].id())) {
-                            return Err(ValidationError::Bounds {
-                                node: i,
-                                what: format!("primitive {} outside its wide leaf", self.prims[k].id()),
-                            });
-                        }
-                    }
-                }
-            }
-        }
-        match covered.iter().position(|c| !c) {
-            Some(k) => Err(ValidationError::Structure(format!("slot {k} in no wide leaf"))),
-            None => Ok(()),
-        }
-    }
-}
-
-impl Accel for Bvh {
-    fn kind(&self) -> AccelKind {
-        AccelKind::Bvh
-    }
-    fn primitives(&self) -> &PrimitiveSet {
-        &self.source
-    }
-    fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        self.closest(ray, &mut NoCounter)
-    }
-    fn occluded(&self, ray: &Ray) -> bool {
-        self.any(ray, &mut NoCounter)
-    }
-    fn closest_hit_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> Option<Hit> {
-        self.closest(ray, counters)
-    }
-    fn occluded_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> bool {
-        self.any(ray, counters)
-    }
-    fn stats(&self) -> &AccelStats {
-        &self.stats
+        let missing = expected.iter().find(|e| ids.binary_search(e).is_err()).copied().unwrap_or(0);
+        Err(ValidationError::Unreferenced(missing))
     }
 
-    fn validate(&self) -> Result<(), ValidationError> {
+    /// The binary layout: children inside parents, leaves tiling the primitive array.
+    fn validate_binary(&self) -> Result<(), ValidationError> {
         let n = self.prims.len();
-        if n == 0 {
-            return if self.nodes.is_empty() {
-                Ok(())
-            } else {
-                Err(ValidationError::Structure("nodes without primitives".into()))
-            };
-        }
-        if self.nodes.len() > 2 * n - 1 {
-            return Err(ValidationError::Structure(format!(
-                "{} nodes for {n} primitives (at most 2n − 1)",
-                self.nodes.len()
-            )));
-        }
         let mut covered = vec![false; n];
-        // Walk from the root, checking each child lies in its parent and leaves tile the array.
         let mut stack = vec![(0usize, None::<usize>, 0usize)];
         let mut max_depth = 0;
         while let Some((i, parent, depth)) = stack.pop() {
@@ -345,22 +250,151 @@ impl Accel for Bvh {
         if let Some(k) = covered.iter().position(|c| !c) {
             return Err(ValidationError::Structure(format!("primitive slot {k} in no leaf")));
         }
-        self.validate_wide()?;
-        if max_depth != self.stats.depth || max_depth > MAX_DEPTH {
+        if max_depth != self.stats.depth {
             return Err(ValidationError::Structure(format!(
                 "depth {max_depth}, recorded {}",
                 self.stats.depth
             )));
         }
-        // Every finite primitive of the set, exactly once.
-        let mut ids: Vec<u32> = self.prims.iter().map(PackedPrim::id).collect();
-        ids.sort_unstable();
-        let expected: Vec<u32> =
-            (0..self.source.len() as u32).filter(|&i| self.source.is_finite(i)).collect();
-        if ids != expected {
-            let missing = expected.iter().find(|e| ids.binary_search(e).is_err()).copied().unwrap_or(0);
-            return Err(ValidationError::Unreferenced(missing));
+        self.check_ids(self.prims.iter().map(PackedPrim::id).collect())
+    }
+
+    /// The wide layout: child boxes inside their parent's, children after their parent,
+    /// every block inside its leaf box, every primitive exactly once.
+    fn validate_wide(&self) -> Result<(), ValidationError> {
+        let mut ids = Vec::with_capacity(self.finite);
+        let mut seen_blocks = vec![false; self.blocks.len()];
+        let mut stack = vec![(0usize, None::<whitted_geom::Aabb>)];
+        while let Some((i, parent_box)) = stack.pop() {
+            let node = self
+                .wide
+                .get(i)
+                .ok_or_else(|| ValidationError::Structure(format!("wide node {i} out of range")))?;
+            for slot in 0..4 {
+                let b = node.child_bounds(slot);
+                if b.is_empty() {
+                    continue;
+                }
+                if let Some(p) = parent_box
+                    && !p.contains_box(&b)
+                {
+                    return Err(ValidationError::Bounds {
+                        node: i,
+                        what: format!("wide child {slot} outside its parent's box"),
+                    });
+                }
+                let (child, count) = node.child(slot);
+                if count == 0 {
+                    if child as usize <= i {
+                        return Err(ValidationError::Structure(format!(
+                            "wide node {i}: child {child} not after it"
+                        )));
+                    }
+                    stack.push((child as usize, Some(b)));
+                    continue;
+                }
+                for k in child as usize..(child + count) as usize {
+                    let seen = seen_blocks
+                        .get_mut(k)
+                        .ok_or_else(|| ValidationError::Structure(format!("wide leaf reaches block {k}")))?;
+                    if std::mem::replace(seen, true) {
+                        return Err(ValidationError::Structure(format!("block {k} in two leaves")));
+                    }
+                    for id in self.blocks[k].ids() {
+                        if !b.contains_box(&self.source.bounds(id)) {
+                            return Err(ValidationError::Bounds {
+                                node: i,
+                                what: format!("primitive {id} outside its wide leaf"),
+                            });
+                        }
+                        ids.push(id);
+                    }
+                }
+            }
         }
-        Ok(())
+        if let Some(k) = seen_blocks.iter().position(|s| !s) {
+            return Err(ValidationError::Structure(format!("block {k} in no leaf")));
+        }
+        self.check_ids(ids)
+    }
+}
+
+/// Statistics of the binary tree: the SAH cost as the expected node visits plus
+/// primitive tests of a random ray (the same measure for every structure),
+/// Σ_nodes S(n)/S(root) + Σ_leaves S(l)/S(root)·N_l.
+fn tree_stats(nodes: &[BvhNode], _params: &BvhParams, depth: usize) -> AccelStats {
+    let leaves: Vec<&BvhNode> = nodes.iter().filter(|n| n.is_leaf()).collect();
+    let refs: usize = leaves.iter().map(|n| n.count() as usize).sum();
+    let root_area = nodes.first().map_or(0.0, |n| f64::from(n.bounds.surface_area()));
+    let sah_cost = if root_area > 0.0 {
+        nodes
+            .iter()
+            .map(|n| {
+                let p = f64::from(n.bounds.surface_area()) / root_area;
+                if n.is_leaf() { p * (1.0 + f64::from(n.count())) } else { p }
+            })
+            .sum()
+    } else {
+        refs as f64
+    };
+    AccelStats {
+        nodes: nodes.len(),
+        leaves: leaves.len(),
+        depth,
+        primitive_references: refs,
+        max_leaf_primitives: leaves.iter().map(|n| n.count() as usize).max().unwrap_or(0),
+        sah_cost,
+        ..AccelStats::default()
+    }
+}
+
+impl Accel for Bvh {
+    fn kind(&self) -> AccelKind {
+        AccelKind::Bvh
+    }
+    fn primitives(&self) -> &PrimitiveSet {
+        &self.source
+    }
+    fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
+        self.closest(ray, &mut NoCounter)
+    }
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.any(ray, &mut NoCounter)
+    }
+    fn closest_hit_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> Option<Hit> {
+        self.closest(ray, counters)
+    }
+    fn occluded_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> bool {
+        self.any(ray, counters)
+    }
+    fn stats(&self) -> &AccelStats {
+        &self.stats
+    }
+
+    fn validate(&self) -> Result<(), ValidationError> {
+        let n = self.finite;
+        if self.binary_nodes > (2 * n).saturating_sub(1) {
+            return Err(ValidationError::Structure(format!(
+                "{} nodes for {n} primitives (at most 2n − 1)",
+                self.binary_nodes
+            )));
+        }
+        if self.stats.depth > MAX_DEPTH {
+            return Err(ValidationError::Structure(format!(
+                "depth {} over the limit {MAX_DEPTH}",
+                self.stats.depth
+            )));
+        }
+        if n == 0 {
+            return if self.nodes.is_empty() && self.wide.is_empty() {
+                Ok(())
+            } else {
+                Err(ValidationError::Structure("nodes without primitives".into()))
+            };
+        }
+        match self.params.layout {
+            BvhLayout::Binary => self.validate_binary(),
+            BvhLayout::Wide4 => self.validate_wide(),
+        }
     }
 }

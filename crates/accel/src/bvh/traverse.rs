@@ -114,7 +114,7 @@ impl Bvh {
         let q = RayQuery::new(ray, self.test);
         if self.params.layout == BvhLayout::Wide4 {
             let mut v = wide::Closest { best: None, t_max: ray.t_max };
-            wide::walk(&self.wide, &self.prims, &q, &mut v, c);
+            wide::walk(&self.wide, &self.blocks, &q, &mut v, c);
             return v.best;
         }
         let mut v = Closest { best: None, t_max: ray.t_max };
@@ -129,7 +129,7 @@ impl Bvh {
         let q = RayQuery::new(ray, self.test);
         if self.params.layout == BvhLayout::Wide4 {
             let mut v = wide::Any { t_max: ray.t_max, found: false };
-            wide::walk(&self.wide, &self.prims, &q, &mut v, c);
+            wide::walk(&self.wide, &self.blocks, &q, &mut v, c);
             return v.found;
         }
         self.walk(&q, &mut Any { t_max: ray.t_max }, c)

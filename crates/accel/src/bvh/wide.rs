@@ -6,16 +6,104 @@
 
 use super::node::BvhNode;
 use crate::counters::Counter;
-use crate::packed::{PackedPrim, any_in, closest_in};
+use crate::packed::{PackedPrim, closer};
 use crate::primitive::{Hit, RayQuery};
 use crate::stack::Stack;
 use glam::{BVec4A, Vec4};
-use whitted_geom::Aabb;
 use whitted_geom::aabb::SLAB_FAR_SCALE;
+use whitted_geom::{Aabb, Sphere, Triangle4, TriangleTest, Vec3};
+
+/// A leaf's primitives in groups the leaf test takes at once: up to four triangles in SIMD
+/// form, or one sphere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Block {
+    /// Up to four triangles and their ids.
+    Triangles(Triangle4, [u32; 4]),
+    /// A sphere and its id.
+    Sphere(Sphere, u32),
+}
+
+impl Block {
+    /// The ids of the primitives in the block.
+    pub fn ids(&self) -> impl Iterator<Item = u32> + '_ {
+        let (ids, n): (&[u32], usize) = match self {
+            Self::Triangles(t, ids) => (ids, t.count()),
+            Self::Sphere(_, id) => (std::slice::from_ref(id), 1),
+        };
+        ids[..n].iter().copied()
+    }
+
+    /// Every hit in the block within [t_min, t_max], as `visit(hit)`; `visit` returns
+    /// whether to stop, and so does this.
+    #[inline(always)]
+    fn hits<C: Counter>(
+        &self,
+        q: &RayQuery,
+        t_max: f32,
+        c: &mut C,
+        mut visit: impl FnMut(Hit) -> bool,
+    ) -> bool {
+        match self {
+            Self::Triangles(t, ids) => {
+                for _ in 0..t.count() {
+                    c.primitive();
+                }
+                match q.test() {
+                    TriangleTest::Watertight => {
+                        let (mut mask, hits) = q.watertight().intersect4(t, t_max);
+                        while mask != 0 {
+                            let i = mask.trailing_zeros() as usize;
+                            mask &= mask - 1;
+                            let h = hits[i];
+                            if visit(Hit { t: h.t, u: h.u, v: h.v, prim: ids[i] }) {
+                                return true;
+                            }
+                        }
+                        false
+                    }
+                    TriangleTest::MollerTrumbore => (0..t.count()).any(|i| {
+                        let [p0, p1, p2] = t.triangle(i);
+                        q.triangle(p0, p1, p2, t_max)
+                            .is_some_and(|(t, u, v)| visit(Hit { t, u, v, prim: ids[i] }))
+                    }),
+                }
+            }
+            Self::Sphere(s, id) => {
+                c.primitive();
+                q.sphere(s, t_max).is_some_and(|t| visit(Hit { t, u: 0.0, v: 0.0, prim: *id }))
+            }
+        }
+    }
+}
+
+/// Groups a leaf's primitives into blocks: its triangles four at a time, in order, then
+/// its spheres.
+fn blocks_of(prims: &[PackedPrim], out: &mut Vec<Block>) {
+    let tris: Vec<([Vec3; 3], u32)> = prims
+        .iter()
+        .filter_map(|p| match *p {
+            PackedPrim::Triangle(t, id) => Some((t, id)),
+            PackedPrim::Sphere(..) => None,
+        })
+        .collect();
+    for chunk in tris.chunks(4) {
+        let verts: Vec<[Vec3; 3]> = chunk.iter().map(|(t, _)| *t).collect();
+        let mut ids = [u32::MAX; 4];
+        for (slot, (_, id)) in chunk.iter().enumerate() {
+            ids[slot] = *id;
+        }
+        out.push(Block::Triangles(Triangle4::new(&verts), ids));
+    }
+    for p in prims {
+        if let PackedPrim::Sphere(s, id) = *p {
+            out.push(Block::Sphere(s, id));
+        }
+    }
+}
 
 /// A node of four children in structure-of-arrays form: the children's box coordinates
-/// as six 4-lane vectors, then per child its node index (interior) or first primitive
-/// (leaf), and its primitive count (0 for an interior child). An unused slot has an empty
+/// as six 4-lane vectors, then per child its node index (interior) or first block (leaf),
+/// and its block count (0 for an interior child). An unused slot has an empty
 /// box (min = +∞, max = −∞), which no ray hits. 128 bytes: two cache lines.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
@@ -53,30 +141,41 @@ impl Node4 {
         )
     }
 
-    /// (node index or first primitive, primitive count) of child `slot`; count 0 is an
-    /// interior child (or an unused slot, whose box is empty).
+    /// (node index or first block, block count) of child `slot`; count 0 is an interior
+    /// child (or an unused slot, whose box is empty).
     #[must_use]
     pub fn child(&self, slot: usize) -> (u32, u32) {
         (self.child[slot], self.count[slot])
     }
 }
 
-/// Collapses the binary tree `nodes` into 4-wide nodes, depth first: each wide node takes
-/// a binary node's children and keeps opening the interior child of largest surface area
-/// until it holds four (the SAH-guided collapse of Wald et al. 2008).
-pub fn collapse(nodes: &[BvhNode]) -> Vec<Node4> {
+/// Collapses the binary tree `nodes` (leaves over `prims`) into 4-wide nodes, depth
+/// first: each wide node takes a binary node's children and keeps opening the interior
+/// child of largest surface area until it holds four (the SAH-guided collapse of Wald et
+/// al. 2008). Returns the nodes and the leaves' blocks.
+pub fn collapse(nodes: &[BvhNode], prims: &[PackedPrim]) -> (Vec<Node4>, Vec<Block>) {
     let mut out = Vec::with_capacity(nodes.len() / 2 + 1);
+    let mut blocks = Vec::with_capacity(prims.len() / 2 + 1);
     if nodes.is_empty() {
-        return out;
+        return (out, blocks);
     }
     if nodes[0].is_leaf() {
         let mut n = Node4::empty();
-        n.set(0, &nodes[0].bounds, nodes[0].offset(), nodes[0].count());
+        let (first, count) = leaf_blocks(&nodes[0], prims, &mut blocks);
+        n.set(0, &nodes[0].bounds, first, count);
         out.push(n);
-        return out;
+        return (out, blocks);
     }
-    emit(nodes, 0, &mut out);
-    out
+    emit(nodes, prims, 0, &mut out, &mut blocks);
+    (out, blocks)
+}
+
+/// Appends the blocks of binary leaf `leaf`; returns (first block, block count).
+fn leaf_blocks(leaf: &BvhNode, prims: &[PackedPrim], blocks: &mut Vec<Block>) -> (u32, u32) {
+    let first = blocks.len();
+    let start = leaf.offset() as usize;
+    blocks_of(&prims[start..start + leaf.count() as usize], blocks);
+    (first as u32, (blocks.len() - first) as u32)
 }
 
 /// The binary children of interior node `i`.
@@ -85,7 +184,13 @@ fn children(nodes: &[BvhNode], i: usize) -> [usize; 2] {
 }
 
 /// Writes the wide node for binary interior node `i` and its subtrees; returns its index.
-fn emit(nodes: &[BvhNode], i: usize, out: &mut Vec<Node4>) -> u32 {
+fn emit(
+    nodes: &[BvhNode],
+    prims: &[PackedPrim],
+    i: usize,
+    out: &mut Vec<Node4>,
+    blocks: &mut Vec<Block>,
+) -> u32 {
     let mut slots: Vec<usize> = children(nodes, i).to_vec();
     while slots.len() < 4 {
         let open = slots
@@ -106,9 +211,10 @@ fn emit(nodes: &[BvhNode], i: usize, out: &mut Vec<Node4>) -> u32 {
     for (slot, &c) in slots.iter().enumerate() {
         let b = &nodes[c];
         if b.is_leaf() {
-            node.set(slot, &b.bounds, b.offset(), b.count());
+            let (first, count) = leaf_blocks(b, prims, blocks);
+            node.set(slot, &b.bounds, first, count);
         } else {
-            let index = emit(nodes, c, out);
+            let index = emit(nodes, prims, c, out, blocks);
             node.set(slot, &b.bounds, index, 0);
         }
     }
@@ -156,7 +262,7 @@ impl Ray4 {
 
 /// What a walk does at a leaf: returns true to stop.
 pub(super) trait Leaves<C: Counter> {
-    fn leaf(&mut self, prims: &[PackedPrim], q: &RayQuery, c: &mut C) -> bool;
+    fn leaf(&mut self, blocks: &[Block], q: &RayQuery, c: &mut C) -> bool;
     fn t_max(&self) -> f32;
 }
 
@@ -168,8 +274,17 @@ pub(super) struct Closest {
 
 impl<C: Counter> Leaves<C> for Closest {
     #[inline(always)]
-    fn leaf(&mut self, prims: &[PackedPrim], q: &RayQuery, c: &mut C) -> bool {
-        closest_in(prims, q, &mut self.t_max, &mut self.best, c);
+    fn leaf(&mut self, blocks: &[Block], q: &RayQuery, c: &mut C) -> bool {
+        for b in blocks {
+            let (best, t_max) = (&mut self.best, &mut self.t_max);
+            b.hits(q, *t_max, c, |h| {
+                if closer(&h, best) {
+                    *t_max = h.t;
+                    *best = Some(h);
+                }
+                false
+            });
+        }
         false
     }
     #[inline(always)]
@@ -186,8 +301,8 @@ pub(super) struct Any {
 
 impl<C: Counter> Leaves<C> for Any {
     #[inline(always)]
-    fn leaf(&mut self, prims: &[PackedPrim], q: &RayQuery, c: &mut C) -> bool {
-        self.found = any_in(prims, q, self.t_max, c);
+    fn leaf(&mut self, blocks: &[Block], q: &RayQuery, c: &mut C) -> bool {
+        self.found = blocks.iter().any(|b| b.hits(q, self.t_max, c, |_| true));
         self.found
     }
     #[inline(always)]
@@ -213,7 +328,7 @@ struct Entry {
 #[inline(always)]
 pub(super) fn walk<C: Counter, L: Leaves<C>>(
     nodes: &[Node4],
-    prims: &[PackedPrim],
+    blocks: &[Block],
     q: &RayQuery,
     v: &mut L,
     c: &mut C,
@@ -227,7 +342,7 @@ pub(super) fn walk<C: Counter, L: Leaves<C>>(
     loop {
         if current.count > 0 {
             let first = current.child as usize;
-            if v.leaf(&prims[first..first + current.count as usize], q, c) {
+            if v.leaf(&blocks[first..first + current.count as usize], q, c) {
                 return;
             }
         } else {

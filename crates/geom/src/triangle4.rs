@@ -1,0 +1,238 @@
+//! The watertight test on four triangles at once, in 4-lane SIMD (glam's `Vec4`: SSE on
+//! x86-64, scalar elsewhere).
+//!
+//! Lane for lane it performs the same `f32` operations in the same order as
+//! [`WatertightRay::intersect`](crate::triangle::WatertightRay::intersect), so it returns
+//! bit-identical hits; the rare steps that need more than 4-lane arithmetic (the `f64`
+//! re-evaluation of an edge function that came out exactly zero, the t error bound, the
+//! degeneracy check) run per lane in scalar code on the lanes that need them.
+
+use crate::float::gamma;
+use crate::ray::Ray;
+use crate::triangle::{TriangleHit, WatertightRay, is_degenerate};
+use glam::{Vec3, Vec4};
+
+/// Four triangles in structure-of-arrays form: per vertex, the x, y and z of all four.
+/// Lanes past `count` repeat the last triangle and are never reported.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(16))]
+pub struct Triangle4 {
+    /// `v[k][axis]` holds coordinate `axis` of vertex k of the four triangles.
+    v: [[Vec4; 3]; 3],
+    count: u32,
+}
+
+impl Triangle4 {
+    /// Packs up to four triangles.
+    ///
+    /// # Panics
+    /// If `tris` is empty or holds more than four.
+    #[must_use]
+    pub fn new(tris: &[[Vec3; 3]]) -> Self {
+        assert!((1..=4).contains(&tris.len()), "1 to 4 triangles");
+        let lane = |i: usize| tris[i.min(tris.len() - 1)];
+        let mut v = [[Vec4::ZERO; 3]; 3];
+        for (k, vk) in v.iter_mut().enumerate() {
+            for (axis, va) in vk.iter_mut().enumerate() {
+                *va = Vec4::new(lane(0)[k][axis], lane(1)[k][axis], lane(2)[k][axis], lane(3)[k][axis]);
+            }
+        }
+        Self { v, count: tris.len() as u32 }
+    }
+
+    /// The triangles packed.
+    #[must_use]
+    pub fn count(&self) -> usize {
+        self.count as usize
+    }
+
+    /// Triangle `i`'s vertices.
+    #[must_use]
+    pub fn triangle(&self, i: usize) -> [Vec3; 3] {
+        let v = &self.v;
+        [0, 1, 2].map(|k| Vec3::new(v[k][0][i], v[k][1][i], v[k][2][i]))
+    }
+}
+
+/// The lanes' components with the ray's dominant axis last (see `triangle::permute`).
+#[inline(always)]
+fn permute<const KZ: usize>(v: &[Vec4; 3]) -> (Vec4, Vec4, Vec4) {
+    match KZ {
+        0 => (v[1], v[2], v[0]),
+        1 => (v[2], v[0], v[1]),
+        _ => (v[0], v[1], v[2]),
+    }
+}
+
+impl WatertightRay {
+    /// The watertight test against the four triangles of `tris`: a bit mask of the lanes
+    /// hit within [t_min, t_max] and, per lane, the hit (valid where the mask is set).
+    #[inline(always)]
+    #[must_use]
+    pub fn intersect4(&self, tris: &Triangle4, t_max: f32) -> (u32, [TriangleHit; 4]) {
+        match self.kz() {
+            0 => self.intersect4_k::<0>(tris, t_max),
+            1 => self.intersect4_k::<1>(tris, t_max),
+            _ => self.intersect4_k::<2>(tris, t_max),
+        }
+    }
+
+    #[inline(always)]
+    fn intersect4_k<const KZ: usize>(&self, tris: &Triangle4, t_max: f32) -> (u32, [TriangleHit; 4]) {
+        let o = self.origin();
+        let (o0, o1, o2) = match KZ {
+            0 => (o.y, o.z, o.x),
+            1 => (o.z, o.x, o.y),
+            _ => (o.x, o.y, o.z),
+        };
+        let (o0, o1, o2) = (Vec4::splat(o0), Vec4::splat(o1), Vec4::splat(o2));
+        let (sx, sy, sz) = self.shear();
+        let (sx, sy, sz) = (Vec4::splat(sx), Vec4::splat(sy), Vec4::splat(sz));
+        let rel = |k: usize| {
+            let (c0, c1, c2) = permute::<KZ>(&tris.v[k]);
+            (c0 - o0, c1 - o1, c2 - o2)
+        };
+        let (a0, a1, a2) = rel(0);
+        let (b0, b1, b2) = rel(1);
+        let (c0, c1, c2) = rel(2);
+        let ax = a0 - sx * a2;
+        let ay = a1 - sy * a2;
+        let bx = b0 - sx * b2;
+        let by = b1 - sy * b2;
+        let cx = c0 - sx * c2;
+        let cy = c1 - sy * c2;
+        let mut u = cx * by - cy * bx;
+        let mut v = ax * cy - ay * cx;
+        let mut w = bx * ay - by * ax;
+        let zero = Vec4::ZERO;
+        let lanes = (1u32 << tris.count) - 1;
+        let any_zero = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask() & lanes;
+        if any_zero != 0 {
+            // The f64 re-evaluation of the scalar test, lane by lane.
+            for i in 0..4 {
+                if any_zero & (1 << i) != 0 {
+                    let (ax, ay, bx, by, cx, cy) =
+                        (ax[i] as f64, ay[i] as f64, bx[i] as f64, by[i] as f64, cx[i] as f64, cy[i] as f64);
+                    u[i] = (cx * by - cy * bx) as f32;
+                    v[i] = (ax * cy - ay * cx) as f32;
+                    w[i] = (bx * ay - by * ax) as f32;
+                }
+            }
+        }
+        let neg = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
+        let pos = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+        let det = u + v + w;
+        let finite = det.abs().cmplt(Vec4::INFINITY);
+        let mut mask = !(neg & pos).bitmask() & (det.cmpne(zero) & finite).bitmask() & lanes;
+        if mask == 0 {
+            return (0, [TriangleHit { t: 0.0, u: 0.0, v: 0.0 }; 4]);
+        }
+        let az = sz * a2;
+        let bz = sz * b2;
+        let cz = sz * c2;
+        let t_scaled = u * az + v * bz + w * cz;
+        let inv_det = Vec4::ONE / det;
+        let t = t_scaled * inv_det;
+        mask &= (t.cmpge(Vec4::splat(self.t_min())) & t.cmple(Vec4::splat(t_max))).bitmask();
+        let bu = v * inv_det;
+        let bv = w * inv_det;
+        let mut hits = [TriangleHit { t: 0.0, u: 0.0, v: 0.0 }; 4];
+        let mut m = mask;
+        while m != 0 {
+            let i = m.trailing_zeros() as usize;
+            m &= m - 1;
+            // The t error bound and degeneracy check of the scalar test (pbrt-v4 §6.8.7).
+            let max_zt = az[i].abs().max(bz[i].abs()).max(cz[i].abs());
+            let max_xt = ax[i].abs().max(bx[i].abs()).max(cx[i].abs());
+            let max_yt = ay[i].abs().max(by[i].abs()).max(cy[i].abs());
+            let delta_z = gamma(3) * max_zt;
+            let delta_x = gamma(5) * (max_xt + max_zt);
+            let delta_y = gamma(5) * (max_yt + max_zt);
+            let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+            let max_e = u[i].abs().max(v[i].abs()).max(w[i].abs());
+            let delta_t =
+                3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det[i].abs();
+            let [p0, p1, p2] = tris.triangle(i);
+            if t[i] > delta_t && !is_degenerate(p0, p1, p2) {
+                hits[i] = TriangleHit { t: t[i], u: bu[i], v: bv[i] };
+            } else {
+                mask &= !(1 << i);
+            }
+        }
+        (mask, hits)
+    }
+}
+
+/// The watertight test on four triangles for one ray (prepare the ray once with
+/// [`WatertightRay::new`] when it meets many).
+#[must_use]
+pub fn watertight4(ray: &Ray, tris: &Triangle4, t_max: f32) -> (u32, [TriangleHit; 4]) {
+    WatertightRay::new(ray).intersect4(tris, t_max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SplitMix64, for seeded tests.
+    struct Rng(u64);
+    impl Rng {
+        fn f32(&mut self) -> f32 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        }
+        fn v(&mut self) -> Vec3 {
+            Vec3::new(self.f32(), self.f32(), self.f32())
+        }
+    }
+
+    #[test]
+    fn four_lanes_match_the_scalar_test_bit_for_bit() {
+        let mut rng = Rng(99);
+        let mut hits = 0;
+        for i in 0..100_000 {
+            let n = 1 + i % 4;
+            let centre = rng.v();
+            let tris: Vec<[Vec3; 3]> = (0..n)
+                .map(|k| {
+                    if i % 50 == 0 && k == 1 {
+                        // A degenerate lane and a lane sharing an edge with lane 0.
+                        [centre, centre, centre]
+                    } else {
+                        [centre + rng.v() * 0.5, centre + rng.v() * 0.5, centre + rng.v() * 0.5]
+                    }
+                })
+                .collect();
+            let origin = rng.v() * 3.0;
+            let mut dir = centre + rng.v() * 0.3 - origin;
+            if i % 7 == 0 {
+                dir[i % 3] = 0.0;
+            }
+            let t_max = if i % 3 == 0 { rng.f32().abs() * 4.0 } else { f32::INFINITY };
+            let ray = Ray::with_interval(origin, dir, 0.0, t_max);
+            let wt = WatertightRay::new(&ray);
+            let (mask, got) = wt.intersect4(&Triangle4::new(&tris), t_max);
+            for (k, t) in tris.iter().enumerate() {
+                let expected = wt.intersect(t[0], t[1], t[2], t_max);
+                let lane = (mask & (1 << k) != 0).then_some(got[k]);
+                assert_eq!(lane, expected, "case {i}, lane {k}");
+                hits += usize::from(expected.is_some());
+            }
+            assert_eq!(mask >> n, 0, "no lane past the count");
+        }
+        assert!(hits > 20_000, "{hits}");
+    }
+
+    #[test]
+    fn exact_edge_hits_use_the_f64_path() {
+        // Two triangles sharing the edge x = y; the ray hits the edge exactly.
+        let a = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(1.0, 1.0, 0.0), Vec3::new(1.0, 0.0, 0.0)];
+        let b = [Vec3::new(0.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0), Vec3::new(1.0, 1.0, 0.0)];
+        let ray = Ray::new(Vec3::new(0.5, 0.5, -1.0), Vec3::Z);
+        let (mask, _) = watertight4(&ray, &Triangle4::new(&[a, b]), f32::INFINITY);
+        assert_ne!(mask, 0, "the edge belongs to at least one of them");
+    }
+}
