@@ -57,6 +57,14 @@ pub struct RenderArgs {
     /// Exposure in stops for PNG output (overrides the scene's).
     #[arg(long, value_name = "EV", allow_hyphen_values = true)]
     pub exposure: Option<f32>,
+    /// Write an arbitrary output variable instead of the image: depth, normal, prim (the
+    /// primitive id) or cost (traversal work of the pixel's rays).
+    #[arg(long, value_name = "NAME", value_parser = |s: &str| s.parse::<whitted_render::Aov>())]
+    pub aov: Option<whitted_render::Aov>,
+    /// The value drawn at the top of the cost colour scale (default: the image's maximum),
+    /// to put several renders on one scale.
+    #[arg(long, value_name = "MAX", requires = "aov")]
+    pub cost_scale: Option<f64>,
     /// Tile side in pixels.
     #[arg(long, value_name = "N", default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=4096))]
     pub tile_size: u32,
@@ -178,6 +186,10 @@ pub struct BenchArgs {
     /// of generating them.
     #[arg(long, value_name = "DIR", conflicts_with = "export_rays")]
     pub rays_dir: Option<PathBuf>,
+    /// Write each structure's cost heatmap of the primary rays (one common scale, PNG and
+    /// EXR) and its ratio to the BVH's into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub heatmaps: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

@@ -306,6 +306,14 @@ pub fn run_bench(a: &BenchArgs) -> Result<()> {
         std::fs::write(path, text + "\n").with_context(|| format!("cannot write {}", path.display()))?;
         eprintln!("wrote {}", path.display());
     }
+    if let Some(dir) = &a.heatmaps {
+        let primary = match sets.iter().find(|s| s.name == "primary") {
+            Some(s) if a.rays_dir.is_none() => s.rays.clone(),
+            _ => raysets::primary(&scene, a.primary_size),
+        };
+        let scale = crate::heatmaps::write(dir, &built, &primary, a.primary_size, &all)?;
+        eprintln!("heatmaps on one scale: 0 to {scale} nodes + primitives per ray");
+    }
     if let Some(path) = &a.plot {
         crate::plot::bar_chart(path, &report)?;
         eprintln!("wrote {}", path.display());

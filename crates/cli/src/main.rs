@@ -5,6 +5,7 @@
 
 mod args;
 mod bench;
+mod heatmaps;
 mod info;
 mod plot;
 mod raysets;

@@ -8,7 +8,7 @@ use std::io::IsTerminal;
 use std::time::Instant;
 use whitted_accel::build;
 use whitted_formats::{ImageFormat, write_image};
-use whitted_render::{RenderOptions, render};
+use whitted_render::{RenderOptions, render, render_aov};
 
 pub fn run(a: &RenderArgs) -> Result<()> {
     let params = build_params(&a.params)?;
@@ -38,8 +38,18 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     if !exposure.is_finite() {
         anyhow::bail!("the exposure must be a finite number of stops, got {exposure}");
     }
-    let out =
+    let mut out =
         a.output.clone().unwrap_or_else(|| default_output(a.scene.as_deref(), loaded.output.as_deref()));
+    if let (Some(aov), None) = (a.aov, &a.output) {
+        // whitted.png → whitted-cost.png
+        let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        out.set_file_name(format!("{stem}-{}.png", aov.name()));
+    }
+    if let Some(scale) = a.cost_scale
+        && !(scale > 0.0 && scale.is_finite())
+    {
+        anyhow::bail!("the cost scale must be a positive number, got {scale}");
+    }
     ImageFormat::from_path(&out)?;
 
     let pool = pool(a.threads)?;
@@ -60,6 +70,26 @@ pub fn run(a: &RenderArgs) -> Result<()> {
         ProgressBar::new(pixels).with_style(style)
     };
     let options = RenderOptions { crop: a.crop, tile_size: a.tile_size };
+    if let Some(aov) = a.aov {
+        let start = Instant::now();
+        let (image, counts) = pool
+            .install(|| render_aov(&scene, accel.as_ref(), aov, &options, &|done| bar.set_position(done)))?;
+        bar.finish_and_clear();
+        whitted_formats::heatmap::write_aov(&out, &image, a.cost_scale).context("cannot write the image")?;
+        if !a.quiet {
+            eprintln!(
+                "{} of {}x{} with {} in {:.3} s ({:.3} M rays); wrote {}",
+                aov.name(),
+                image.window.width(),
+                image.window.height(),
+                accel.kind(),
+                start.elapsed().as_secs_f64(),
+                counts.total() as f64 * 1e-6,
+                out.display()
+            );
+        }
+        return Ok(());
+    }
     let (film, stats) =
         pool.install(|| render(&scene, accel.as_ref(), &options, &|done| bar.set_position(done)))?;
     bar.finish_and_clear();

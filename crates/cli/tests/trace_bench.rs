@@ -223,3 +223,78 @@ fn bench_prints_the_table_and_writes_json_and_svg() {
         &svg[..200.min(svg.len())]
     );
 }
+
+#[test]
+fn aovs_render_to_png_and_exr() {
+    let dir = temp_dir("aov");
+    let scene = repo().join("scenes/bunny.toml");
+    for aov in ["depth", "normal", "prim", "cost"] {
+        for ext in ["png", "exr", "pfm"] {
+            let out = format!("{aov}.{ext}");
+            let o = whitted(
+                &[
+                    "render",
+                    scene.to_str().unwrap(),
+                    "--aov",
+                    aov,
+                    "--size",
+                    "40x30",
+                    "--spp",
+                    "1",
+                    "-o",
+                    &out,
+                    "--quiet",
+                ],
+                &dir,
+            );
+            assert!(o.status.success(), "{aov} {ext}: {}", stderr(&o));
+            assert!(std::fs::metadata(dir.join(&out)).unwrap().len() > 100, "{out}");
+        }
+    }
+    // A PNG heatmap carries its legend strip below the image.
+    let img = image::open(dir.join("cost.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (40, 30 + 26));
+    let o = whitted(&["render", scene.to_str().unwrap(), "--aov", "albedo"], &dir);
+    assert_eq!(o.status.code(), Some(2), "an unknown AOV is a usage error");
+    let o = whitted(
+        &["render", scene.to_str().unwrap(), "--aov", "cost", "--cost-scale=-3", "--size", "8x8"],
+        &dir,
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+}
+
+#[test]
+fn bench_writes_heatmaps_on_one_scale() {
+    let dir = temp_dir("heatmaps");
+    let bunny = repo().join("scenes/meshes/bunny.obj");
+    let o = whitted(
+        &[
+            "bench",
+            bunny.to_str().unwrap(),
+            "--accel",
+            "bvh,kdtree,grid",
+            "--rays",
+            "primary",
+            "--primary-size",
+            "32",
+            "--repeat",
+            "1",
+            "--heatmaps",
+            "maps",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for f in [
+        "cost-bvh.png",
+        "cost-kdtree.png",
+        "cost-grid.png",
+        "cost-bvh.exr",
+        "ratio-kdtree.png",
+        "ratio-grid.png",
+    ] {
+        assert!(dir.join("maps").join(f).exists(), "{f}");
+    }
+    assert!(!dir.join("maps/ratio-bvh.png").exists());
+    assert!(stderr(&o).contains("heatmaps on one scale"), "{}", stderr(&o));
+}

@@ -6,6 +6,7 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod heatmap;
 pub mod image_io;
 pub mod io;
 pub mod mesh_file;

@@ -11,8 +11,48 @@ use crate::scene::{Scene, SurfaceInteraction};
 use glam::Vec3;
 use std::f32::consts::PI;
 use std::ops::AddAssign;
-use whitted_accel::Accel;
+use whitted_accel::{Accel, Hit, TraversalCounters};
 use whitted_geom::{Ray, spawn_ray, spawn_ray_to};
+
+/// How the integrator asks its ray queries: plainly, or counting the traversal work. The
+/// integrator is generic over this, so the plain path has no counting code in it at all.
+pub trait Queries {
+    /// The closest hit of `ray`.
+    fn closest_hit(&mut self, accel: &dyn Accel, ray: &Ray) -> Option<Hit>;
+    /// Whether anything blocks `ray`.
+    fn occluded(&mut self, accel: &dyn Accel, ray: &Ray) -> bool;
+}
+
+/// Queries that count nothing.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PlainQueries;
+
+impl Queries for PlainQueries {
+    #[inline(always)]
+    fn closest_hit(&mut self, accel: &dyn Accel, ray: &Ray) -> Option<Hit> {
+        accel.closest_hit(ray)
+    }
+    #[inline(always)]
+    fn occluded(&mut self, accel: &dyn Accel, ray: &Ray) -> bool {
+        accel.occluded(ray)
+    }
+}
+
+/// Queries that add their traversal work (nodes or cells visited, primitives tested) to
+/// the counters: the measure of the cost heatmaps.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct CountedQueries(pub TraversalCounters);
+
+impl Queries for CountedQueries {
+    #[inline(always)]
+    fn closest_hit(&mut self, accel: &dyn Accel, ray: &Ray) -> Option<Hit> {
+        accel.closest_hit_counted(ray, &mut self.0)
+    }
+    #[inline(always)]
+    fn occluded(&mut self, accel: &dyn Accel, ray: &Ray) -> bool {
+        accel.occluded_counted(ray, &mut self.0)
+    }
+}
 
 /// Rays traced, by kind.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -60,13 +100,32 @@ impl<'a> Whitted<'a> {
 
     /// The radiance arriving along the camera ray `ray`.
     pub fn radiance(&self, ray: &Ray, rng: &mut Rng, counts: &mut RayCounts) -> Vec3 {
-        counts.camera += 1;
-        self.trace(ray, 0, Vec3::ONE, rng, counts)
+        self.radiance_with(ray, rng, counts, &mut PlainQueries)
     }
 
-    fn trace(&self, ray: &Ray, depth: u32, throughput: Vec3, rng: &mut Rng, counts: &mut RayCounts) -> Vec3 {
+    /// [`Whitted::radiance`], asking every ray query through `q`.
+    pub fn radiance_with<Q: Queries>(
+        &self,
+        ray: &Ray,
+        rng: &mut Rng,
+        counts: &mut RayCounts,
+        q: &mut Q,
+    ) -> Vec3 {
+        counts.camera += 1;
+        self.trace(ray, 0, Vec3::ONE, rng, counts, q)
+    }
+
+    fn trace<Q: Queries>(
+        &self,
+        ray: &Ray,
+        depth: u32,
+        throughput: Vec3,
+        rng: &mut Rng,
+        counts: &mut RayCounts,
+        q: &mut Q,
+    ) -> Vec3 {
         let settings = &self.scene.settings;
-        let Some(hit) = self.accel.closest_hit(ray) else {
+        let Some(hit) = q.closest_hit(self.accel, ray) else {
             return settings.background;
         };
         let si = self.scene.interaction(ray, &hit);
@@ -85,11 +144,11 @@ impl<'a> Whitted<'a> {
         let kd = mat.diffuse.evaluate(si.uv, si.p);
         l += settings.ambient * mat.ambient * kd;
         if kd != Vec3::ZERO || mat.specular != Vec3::ZERO {
-            l += self.direct_light(&si, mat, kd, ng, ns, wo, rng, counts);
+            l += self.direct_light(&si, mat, kd, ng, ns, wo, rng, counts, q);
         }
 
         if depth < settings.max_depth {
-            l += self.secondary(&si, mat, d, front, ng, ns, depth, throughput, rng, counts);
+            l += self.secondary(&si, mat, d, front, ng, ns, depth, throughput, rng, counts, q);
         }
 
         // Beer–Lambert: a ray leaving through a back face travelled inside the medium.
@@ -109,7 +168,7 @@ impl<'a> Whitted<'a> {
     /// Pictures", CACM 18(6); normalised by (n+2)/(2π) as in Lafortune & Willems 1994,
     /// "Using the Modified Phong Reflectance Model for Physically Based Rendering").
     #[allow(clippy::too_many_arguments)]
-    fn direct_light(
+    fn direct_light<Q: Queries>(
         &self,
         si: &SurfaceInteraction,
         mat: &Material,
@@ -119,6 +178,7 @@ impl<'a> Whitted<'a> {
         wo: Vec3,
         rng: &mut Rng,
         counts: &mut RayCounts,
+        q: &mut Q,
     ) -> Vec3 {
         let diffuse = kd / PI;
         let spec_norm = (mat.exponent + 2.0) / (2.0 * PI);
@@ -143,7 +203,7 @@ impl<'a> Whitted<'a> {
                     None => spawn_ray(si.p, ng, s.wi),
                 };
                 counts.shadow += 1;
-                if self.accel.occluded(&shadow) {
+                if q.occluded(self.accel, &shadow) {
                     continue;
                 }
                 let mut f = diffuse;
@@ -161,7 +221,7 @@ impl<'a> Whitted<'a> {
     /// k_r·L(reflected) + k_t·L(refracted). For a dielectric, k_r is the exact Fresnel
     /// reflectance and k_t = (1 − k_r)·tint; past the critical angle all is reflected.
     #[allow(clippy::too_many_arguments)]
-    fn secondary(
+    fn secondary<Q: Queries>(
         &self,
         si: &SurfaceInteraction,
         mat: &Material,
@@ -173,6 +233,7 @@ impl<'a> Whitted<'a> {
         throughput: Vec3,
         rng: &mut Rng,
         counts: &mut RayCounts,
+        q: &mut Q,
     ) -> Vec3 {
         let min_throughput = self.scene.settings.min_throughput;
         let worth = |k: Vec3| (throughput * k).max_element() >= min_throughput && k.max_element() > 0.0;
@@ -207,14 +268,14 @@ impl<'a> Whitted<'a> {
                 r = reflect(d, ng);
             }
             counts.reflection += 1;
-            l += kr * self.trace(&spawn_ray(si.p, ng, r), depth + 1, throughput * kr, rng, counts);
+            l += kr * self.trace(&spawn_ray(si.p, ng, r), depth + 1, throughput * kr, rng, counts, q);
         }
         if let Some((t, kt)) = refracted
             && worth(kt)
         {
             counts.refraction += 1;
-            l +=
-                kt * self.trace(&spawn_ray(si.p, ng, t.normalize()), depth + 1, throughput * kt, rng, counts);
+            l += kt
+                * self.trace(&spawn_ray(si.p, ng, t.normalize()), depth + 1, throughput * kt, rng, counts, q);
         }
         l
     }

@@ -25,6 +25,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod aov;
 pub mod camera;
 pub mod error;
 pub mod film;
@@ -38,13 +39,14 @@ pub mod scene;
 pub mod texture;
 pub mod tiles;
 
+pub use aov::{Aov, AovData, AovImage, render_aov};
 pub use camera::{Camera, Projection};
 pub use error::SceneError;
 pub use film::{CropWindow, Film, FilmSettings, Filter};
-pub use integrator::{RayCounts, Whitted};
+pub use integrator::{CountedQueries, PlainQueries, Queries, RayCounts, Whitted};
 pub use light::Light;
 pub use material::{Dielectric, Material, MaterialId, MirrorFresnel};
 pub use mesh::Mesh;
 pub use scene::{RenderSettings, Scene, SceneBuilder, SurfaceInteraction};
 pub use texture::{CheckerSpace, Image, Texture};
-pub use tiles::{RenderOptions, RenderStats, render, render_pixels};
+pub use tiles::{RenderOptions, RenderStats, render, render_pixels, render_tiles};

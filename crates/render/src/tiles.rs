@@ -66,19 +66,21 @@ pub fn tiles(window: CropWindow, tile_size: u32) -> Vec<CropWindow> {
     out
 }
 
-/// Computes every pixel of `window` with `pixel(x, y, counts)` in parallel tiles and
-/// assembles the film. `progress` is called with the number of pixels finished so far.
-pub fn render_pixels<F>(
+/// Computes every pixel of `window` with `pixel(x, y, counts)` in parallel tiles; returns
+/// the values row by row from the window's top-left corner, and the rays counted.
+/// `progress` is called with the number of pixels finished so far.
+pub fn render_tiles<T, F>(
     window: CropWindow,
     tile_size: u32,
     progress: &(dyn Fn(u64) + Sync),
     pixel: F,
-) -> (Film, RayCounts)
+) -> (Vec<T>, RayCounts)
 where
-    F: Fn(u32, u32, &mut RayCounts) -> Vec3 + Sync,
+    T: Copy + Default + Send,
+    F: Fn(u32, u32, &mut RayCounts) -> T + Sync,
 {
     let done = AtomicU64::new(0);
-    let results: Vec<(CropWindow, Vec<Vec3>, RayCounts)> = tiles(window, tile_size)
+    let results: Vec<(CropWindow, Vec<T>, RayCounts)> = tiles(window, tile_size)
         .into_par_iter()
         .map(|tile| {
             let mut counts = RayCounts::default();
@@ -93,18 +95,33 @@ where
             (tile, px, counts)
         })
         .collect();
-    let mut film = Film::new(window);
     let width = window.width() as usize;
+    let mut out = vec![T::default(); width * window.height() as usize];
     let mut total = RayCounts::default();
     for (tile, px, counts) in results {
         total += counts;
         let tw = tile.width() as usize;
         for (row, chunk) in px.chunks(tw).enumerate() {
             let start = (tile.y0 - window.y0) as usize * width + row * width + (tile.x0 - window.x0) as usize;
-            film.pixels_mut()[start..start + tw].copy_from_slice(chunk);
+            out[start..start + tw].copy_from_slice(chunk);
         }
     }
-    (film, total)
+    (out, total)
+}
+
+/// [`render_tiles`] for colours, assembled into a film.
+pub fn render_pixels<F>(
+    window: CropWindow,
+    tile_size: u32,
+    progress: &(dyn Fn(u64) + Sync),
+    pixel: F,
+) -> (Film, RayCounts)
+where
+    F: Fn(u32, u32, &mut RayCounts) -> Vec3 + Sync,
+{
+    let (pixels, counts) = render_tiles(window, tile_size, progress, pixel);
+    let film = Film::from_pixels(window, pixels).unwrap_or_else(|| Film::new(window));
+    (film, counts)
 }
 
 /// Renders `scene` with the Whitted integrator, answering ray queries with `accel`.
