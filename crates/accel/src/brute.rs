@@ -1,10 +1,10 @@
 //! The brute-force oracle: every primitive, every ray.
 
-use crate::counters::{Counter, NoCounter, TraversalCounters};
+use crate::AccelKind;
+use crate::counters::Counter;
 use crate::primitive::{Hit, PrimitiveSet, RayQuery};
 use crate::stats::AccelStats;
 use crate::validate::ValidationError;
-use crate::{Accel, AccelKind};
 use std::sync::Arc;
 use std::time::Instant;
 use whitted_geom::Ray;
@@ -13,7 +13,7 @@ use whitted_geom::Ray;
 /// forever as the reference the other structures are checked against.
 #[derive(Debug)]
 pub struct BruteForce {
-    prims: Arc<PrimitiveSet>,
+    source: Arc<PrimitiveSet>,
     /// The ids of the finite primitives, in id order.
     ids: Vec<u32>,
     stats: AccelStats,
@@ -38,20 +38,20 @@ impl BruteForce {
             // One leaf that every ray enters: the cost is the primitive count (t_isect = 1).
             sah_cost: ids.len() as f64,
         };
-        Self { prims, ids, stats }
+        Self { source: prims, ids, stats }
     }
 
     fn closest<C: Counter>(&self, ray: &Ray, c: &mut C) -> Option<Hit> {
         if !ray.is_valid() {
             return None;
         }
-        let q = RayQuery::new(ray, self.prims.triangle_test());
+        let q = RayQuery::new(ray, self.source.triangle_test());
         c.node();
         let mut best: Option<Hit> = None;
         let mut t_max = ray.t_max;
         for &id in &self.ids {
             c.primitive();
-            if let Some(h) = self.prims.intersect(id, &q, t_max) {
+            if let Some(h) = self.source.intersect(id, &q, t_max) {
                 // Strictly closer only: among equal t the lowest id wins.
                 if best.is_none_or(|b| h.t < b.t) {
                     t_max = h.t;
@@ -66,42 +66,24 @@ impl BruteForce {
         if !ray.is_valid() {
             return false;
         }
-        let q = RayQuery::new(ray, self.prims.triangle_test());
+        let q = RayQuery::new(ray, self.source.triangle_test());
         c.node();
         self.ids.iter().any(|&id| {
             c.primitive();
-            self.prims.intersect(id, &q, ray.t_max).is_some()
+            self.source.intersect(id, &q, ray.t_max).is_some()
         })
     }
 }
 
-impl Accel for BruteForce {
-    fn kind(&self) -> AccelKind {
-        AccelKind::Brute
-    }
-    fn primitives(&self) -> &PrimitiveSet {
-        &self.prims
-    }
-    fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        self.closest(ray, &mut NoCounter)
-    }
-    fn occluded(&self, ray: &Ray) -> bool {
-        self.any(ray, &mut NoCounter)
-    }
-    fn closest_hit_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> Option<Hit> {
-        self.closest(ray, counters)
-    }
-    fn occluded_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> bool {
-        self.any(ray, counters)
-    }
-    fn stats(&self) -> &AccelStats {
-        &self.stats
-    }
-    fn validate(&self) -> Result<(), ValidationError> {
-        let mut expected = (0..self.prims.len() as u32).filter(|&i| self.prims.is_finite(i));
+forward_accel!(BruteForce, AccelKind::Brute);
+
+impl BruteForce {
+    /// Checks every structural invariant (see [`Accel::validate`]).
+    fn check(&self) -> Result<(), ValidationError> {
+        let mut expected = (0..self.source.len() as u32).filter(|&i| self.source.is_finite(i));
         for &id in &self.ids {
-            if id as usize >= self.prims.len() {
-                return Err(ValidationError::OutOfRange { prim: id, len: self.prims.len() });
+            if id as usize >= self.source.len() {
+                return Err(ValidationError::OutOfRange { prim: id, len: self.source.len() });
             }
             match expected.next() {
                 Some(e) if e == id => {}
@@ -119,6 +101,7 @@ impl Accel for BruteForce {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Accel, TraversalCounters};
     use whitted_geom::{Sphere, Vec3};
 
     fn scene() -> Arc<PrimitiveSet> {

@@ -166,22 +166,28 @@ pub fn write_occluded(path: &Path, occluded: &[u8]) -> Result<(), FormatError> {
     w.finish().map_err(|e| io(path, e))
 }
 
+/// Reads an array of any shape whose elements are `T`, after checking the file holds as
+/// many bytes as the header says (`size` bytes per element).
+fn read_any<T: npyz::Deserialize>(path: &Path, size: u128) -> Result<(Vec<u64>, Vec<T>), FormatError> {
+    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, &e))?;
+    let npy = npyz::NpyFile::new(&bytes[..])
+        .map_err(|e| FormatError::invalid(path, format!("not a NumPy .npy array: {e}")))?;
+    let shape = npy.shape().to_vec();
+    let n: u128 = shape.iter().map(|&s| u128::from(s)).product();
+    if n * size > bytes.len() as u128 {
+        return Err(FormatError::invalid(path, "the file is truncated"));
+    }
+    let values = npy.into_vec::<T>().map_err(|e| FormatError::invalid(path, e.to_string()))?;
+    Ok((shape, values))
+}
+
 /// Reads a float64 array of any shape, returning its shape and values (for tests and
 /// scripts that check `whitted trace` output).
 ///
 /// # Errors
 /// The file cannot be read or is not a float64 `.npy` array.
 pub fn read_f64(path: &Path) -> Result<(Vec<u64>, Vec<f64>), FormatError> {
-    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, &e))?;
-    let npy = npyz::NpyFile::new(&bytes[..])
-        .map_err(|e| FormatError::invalid(path, format!("not a NumPy .npy array: {e}")))?;
-    let shape = npy.shape().to_vec();
-    let n: u128 = shape.iter().map(|&s| u128::from(s)).product();
-    if n * 8 > bytes.len() as u128 {
-        return Err(FormatError::invalid(path, "the file is truncated"));
-    }
-    let values = npy.into_vec::<f64>().map_err(|e| FormatError::invalid(path, e.to_string()))?;
-    Ok((shape, values))
+    read_any(path, 8)
 }
 
 /// Reads a uint8 array of any shape, returning its shape and values.
@@ -189,16 +195,7 @@ pub fn read_f64(path: &Path) -> Result<(Vec<u64>, Vec<f64>), FormatError> {
 /// # Errors
 /// The file cannot be read or is not a uint8 `.npy` array.
 pub fn read_u8(path: &Path) -> Result<(Vec<u64>, Vec<u8>), FormatError> {
-    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, &e))?;
-    let npy = npyz::NpyFile::new(&bytes[..])
-        .map_err(|e| FormatError::invalid(path, format!("not a NumPy .npy array: {e}")))?;
-    let shape = npy.shape().to_vec();
-    let n: u128 = shape.iter().map(|&s| u128::from(s)).product();
-    if n > bytes.len() as u128 {
-        return Err(FormatError::invalid(path, "the file is truncated"));
-    }
-    let values = npy.into_vec::<u8>().map_err(|e| FormatError::invalid(path, e.to_string()))?;
-    Ok((shape, values))
+    read_any(path, 1)
 }
 
 #[cfg(test)]

@@ -222,22 +222,27 @@ impl WatertightRay {
         if !(t >= self.t_min && t <= t_max) {
             return None;
         }
-        // pbrt-v4 §6.8.7: the bound δt on the error of t; a hit with t ≤ δt may lie
-        // behind the origin.
-        let max_zt = az.abs().max(bz.abs()).max(cz.abs());
-        let max_xt = ax.abs().max(bx.abs()).max(cx.abs());
-        let max_yt = ay.abs().max(by.abs()).max(cy.abs());
-        let delta_z = gamma(3) * max_zt;
-        let delta_x = gamma(5) * (max_xt + max_zt);
-        let delta_y = gamma(5) * (max_yt + max_zt);
-        let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
-        let max_e = u.abs().max(v.abs()).max(w.abs());
-        let delta_t = 3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+        let delta_t = t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det);
         if !(t > delta_t) || is_degenerate(p0, p1, p2) {
             return None;
         }
         Some(TriangleHit { t, u: v * inv_det, v: w * inv_det })
     }
+}
+
+/// The bound δt on the rounding error of a watertight hit's t, from the sheared vertex
+/// coordinates, the edge functions and 1/det (pbrt-v4 §6.8.7, "Robust triangle
+/// intersections"): a hit with t ≤ δt may lie behind the origin and is rejected.
+#[inline(always)]
+#[must_use]
+pub(crate) fn t_error_bound(xt: [f32; 3], yt: [f32; 3], zt: [f32; 3], e: [f32; 3], inv_det: f32) -> f32 {
+    let max_abs = |v: [f32; 3]| v[0].abs().max(v[1].abs()).max(v[2].abs());
+    let (max_xt, max_yt, max_zt, max_e) = (max_abs(xt), max_abs(yt), max_abs(zt), max_abs(e));
+    let delta_z = gamma(3) * max_zt;
+    let delta_x = gamma(5) * (max_xt + max_zt);
+    let delta_y = gamma(5) * (max_yt + max_zt);
+    let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+    3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs()
 }
 
 /// The watertight test for one ray and one triangle; prepare the ray once with

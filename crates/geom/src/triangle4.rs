@@ -7,9 +7,8 @@
 //! re-evaluation of an edge function that came out exactly zero, the t error bound, the
 //! degeneracy check) run per lane in scalar code on the lanes that need them.
 
-use crate::float::gamma;
 use crate::ray::Ray;
-use crate::triangle::{TriangleHit, WatertightRay, is_degenerate};
+use crate::triangle::{TriangleHit, WatertightRay, is_degenerate, t_error_bound};
 use glam::{Vec3, Vec4};
 
 /// Four triangles in structure-of-arrays form: per vertex, the x, y and z of all four.
@@ -141,17 +140,14 @@ impl WatertightRay {
         while m != 0 {
             let i = m.trailing_zeros() as usize;
             m &= m - 1;
-            // The t error bound and degeneracy check of the scalar test (pbrt-v4 §6.8.7).
-            let max_zt = az[i].abs().max(bz[i].abs()).max(cz[i].abs());
-            let max_xt = ax[i].abs().max(bx[i].abs()).max(cx[i].abs());
-            let max_yt = ay[i].abs().max(by[i].abs()).max(cy[i].abs());
-            let delta_z = gamma(3) * max_zt;
-            let delta_x = gamma(5) * (max_xt + max_zt);
-            let delta_y = gamma(5) * (max_yt + max_zt);
-            let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
-            let max_e = u[i].abs().max(v[i].abs()).max(w[i].abs());
-            let delta_t =
-                3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det[i].abs();
+            // The t error bound and degeneracy check of the scalar test.
+            let delta_t = t_error_bound(
+                [ax[i], bx[i], cx[i]],
+                [ay[i], by[i], cy[i]],
+                [az[i], bz[i], cz[i]],
+                [u[i], v[i], w[i]],
+                inv_det[i],
+            );
             let [p0, p1, p2] = tris.triangle(i);
             if t[i] > delta_t && !is_degenerate(p0, p1, p2) {
                 hits[i] = TriangleHit { t: t[i], u: bu[i], v: bv[i] };

@@ -12,16 +12,15 @@ mod wide;
 pub use node::BvhNode;
 pub use wide::{Block, Node4};
 
-use crate::counters::{NoCounter, TraversalCounters};
+use crate::AccelKind;
 use crate::packed::PackedPrim;
-use crate::primitive::{Hit, PrimitiveSet};
+use crate::primitive::PrimitiveSet;
 use crate::stats::AccelStats;
 use crate::validate::ValidationError;
-use crate::{Accel, AccelKind};
 use build::BuildPrim;
 use std::sync::Arc;
 use std::time::Instant;
-use whitted_geom::{Ray, TriangleTest};
+use whitted_geom::TriangleTest;
 
 /// The deepest a BVH may grow; a node at this depth becomes a leaf.
 pub const MAX_DEPTH: usize = 64;
@@ -348,30 +347,11 @@ fn tree_stats(nodes: &[BvhNode], _params: &BvhParams, depth: usize) -> AccelStat
     }
 }
 
-impl Accel for Bvh {
-    fn kind(&self) -> AccelKind {
-        AccelKind::Bvh
-    }
-    fn primitives(&self) -> &PrimitiveSet {
-        &self.source
-    }
-    fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        self.closest(ray, &mut NoCounter)
-    }
-    fn occluded(&self, ray: &Ray) -> bool {
-        self.any(ray, &mut NoCounter)
-    }
-    fn closest_hit_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> Option<Hit> {
-        self.closest(ray, counters)
-    }
-    fn occluded_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> bool {
-        self.any(ray, counters)
-    }
-    fn stats(&self) -> &AccelStats {
-        &self.stats
-    }
+forward_accel!(Bvh, AccelKind::Bvh);
 
-    fn validate(&self) -> Result<(), ValidationError> {
+impl Bvh {
+    /// Checks every structural invariant (see [`Accel::validate`]).
+    fn check(&self) -> Result<(), ValidationError> {
         let n = self.finite;
         if self.binary_nodes > (2 * n).saturating_sub(1) {
             return Err(ValidationError::Structure(format!(

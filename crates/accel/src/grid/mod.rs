@@ -4,16 +4,15 @@
 mod overlap;
 mod traverse;
 
-use crate::counters::{NoCounter, TraversalCounters};
+use crate::AccelKind;
 use crate::packed::PackedPrim;
-use crate::primitive::{Hit, PrimitiveSet};
+use crate::primitive::PrimitiveSet;
 use crate::stats::AccelStats;
 use crate::validate::ValidationError;
-use crate::{Accel, AccelKind};
 use rayon::prelude::*;
 use std::sync::Arc;
 use std::time::Instant;
-use whitted_geom::{Aabb, Ray, TriangleTest, Vec3};
+use whitted_geom::{Aabb, TriangleTest, Vec3};
 
 /// Grid build settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -264,30 +263,11 @@ impl Layout {
     }
 }
 
-impl Accel for Grid {
-    fn kind(&self) -> AccelKind {
-        AccelKind::Grid
-    }
-    fn primitives(&self) -> &PrimitiveSet {
-        &self.source
-    }
-    fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        self.closest(ray, &mut NoCounter)
-    }
-    fn occluded(&self, ray: &Ray) -> bool {
-        self.any(ray, &mut NoCounter)
-    }
-    fn closest_hit_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> Option<Hit> {
-        self.closest(ray, counters)
-    }
-    fn occluded_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> bool {
-        self.any(ray, counters)
-    }
-    fn stats(&self) -> &AccelStats {
-        &self.stats
-    }
+forward_accel!(Grid, AccelKind::Grid);
 
-    fn validate(&self) -> Result<(), ValidationError> {
+impl Grid {
+    /// Checks every structural invariant (see [`Accel::validate`]).
+    fn check(&self) -> Result<(), ValidationError> {
         let cells = self.cell_count();
         if self.offsets.len() != cells + 1 || self.offsets.windows(2).any(|w| w[1] < w[0]) {
             return Err(ValidationError::Structure(

@@ -10,15 +10,14 @@ mod traverse;
 
 pub use node::KdNode;
 
-use crate::counters::{NoCounter, TraversalCounters};
+use crate::AccelKind;
 use crate::packed::PackedPrim;
-use crate::primitive::{Hit, PrimitiveSet};
+use crate::primitive::PrimitiveSet;
 use crate::stats::AccelStats;
 use crate::validate::ValidationError;
-use crate::{Accel, AccelKind};
 use std::sync::Arc;
 use std::time::Instant;
-use whitted_geom::{Aabb, Ray, TriangleTest};
+use whitted_geom::{Aabb, TriangleTest};
 
 /// KD-tree build settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -178,30 +177,11 @@ impl KdTree {
     }
 }
 
-impl Accel for KdTree {
-    fn kind(&self) -> AccelKind {
-        AccelKind::KdTree
-    }
-    fn primitives(&self) -> &PrimitiveSet {
-        &self.source
-    }
-    fn closest_hit(&self, ray: &Ray) -> Option<Hit> {
-        self.closest(ray, &mut NoCounter)
-    }
-    fn occluded(&self, ray: &Ray) -> bool {
-        self.any(ray, &mut NoCounter)
-    }
-    fn closest_hit_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> Option<Hit> {
-        self.closest(ray, counters)
-    }
-    fn occluded_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> bool {
-        self.any(ray, counters)
-    }
-    fn stats(&self) -> &AccelStats {
-        &self.stats
-    }
+forward_accel!(KdTree, AccelKind::KdTree);
 
-    fn validate(&self) -> Result<(), ValidationError> {
+impl KdTree {
+    /// Checks every structural invariant (see [`Accel::validate`]).
+    fn check(&self) -> Result<(), ValidationError> {
         let n = self.prims.len();
         let mut referenced = vec![false; n];
         self.for_each_node(|i, b, depth| {
