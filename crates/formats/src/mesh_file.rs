@@ -70,14 +70,19 @@ pub fn read_mesh_geometry(path: &Path) -> Result<MeshGeometry, FormatError> {
 /// `Ni` tinted by `Tf`.
 fn material_from_mtl(
     m: &MtlMaterial,
-    mtl_dir: &Path,
+    mtl_path: &Path,
     textures: &mut TextureCache,
 ) -> Result<Material, FormatError> {
     let kd = m.diffuse.unwrap_or(Vec3::splat(0.8));
     let ks = m.specular.unwrap_or(Vec3::ZERO);
     let diffuse = match &m.diffuse_map {
         Some(file) => Texture::Image {
-            image: textures.get(&mtl_dir.join(file))?,
+            image: textures.get(&mtl_path.parent().unwrap_or(Path::new("")).join(file)).map_err(|e| {
+                FormatError::invalid(
+                    mtl_path,
+                    format!("material \"{}\": cannot read the map_Kd texture: {e}", m.name),
+                )
+            })?,
             tint: m.diffuse.unwrap_or(Vec3::ONE),
             scale: Vec2::ONE,
         },
@@ -139,7 +144,8 @@ pub fn load_mesh(
         None if obj.material_names.is_empty() => vec![fallback],
         None => {
             let dir = path.parent().unwrap_or(Path::new(""));
-            let mut library: HashMap<String, MtlMaterial> = HashMap::new();
+            // Each material with the MTL file that defines it (the first definition wins).
+            let mut library: HashMap<String, (MtlMaterial, PathBuf)> = HashMap::new();
             for (file, location) in &obj.material_libraries {
                 let mtl_path = dir.join(file);
                 let text = read_text(&mtl_path).map_err(|e| {
@@ -149,13 +155,15 @@ pub fn load_mesh(
                     )
                 })?;
                 for m in parse_mtl(&mtl_path, &text)? {
-                    library.entry(m.name.clone()).or_insert(m);
+                    library.entry(m.name.clone()).or_insert_with(|| (m, mtl_path.clone()));
                 }
             }
             let mut ids = Vec::with_capacity(obj.material_names.len());
             for name in &obj.material_names {
                 match library.get(name) {
-                    Some(m) => ids.push(builder.add_material(material_from_mtl(m, dir, textures)?)),
+                    Some((m, mtl_path)) => {
+                        ids.push(builder.add_material(material_from_mtl(m, mtl_path, textures)?))
+                    }
                     None => {
                         warnings.push(format!(
                             "{}: material \"{name}\" is not defined by any mtllib; using the default material",
