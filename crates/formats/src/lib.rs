@@ -12,6 +12,7 @@ pub mod io;
 pub mod mesh_file;
 pub mod npy;
 pub mod obj;
+pub mod pbrt;
 pub mod ply;
 pub mod scene;
 

@@ -33,6 +33,9 @@ pub struct Camera {
     right: Vec3,
     up: Vec3,
     projection: Projection,
+    /// The screen window [x_min, x_max, y_min, y_max], or `None` for the shorter axis
+    /// spanning [−1, 1] (pbrt's `screenwindow`).
+    screen: Option<[f32; 4]>,
 }
 
 impl Camera {
@@ -62,7 +65,62 @@ impl Camera {
             }
             _ => {}
         }
-        Ok(Self { eye, forward, right, up: right.cross(forward), projection })
+        Ok(Self { eye, forward, right, up: right.cross(forward), projection, screen: None })
+    }
+
+    /// A camera with an explicit frame: image x grows along `right` and image y (up) along
+    /// `up`. Unlike [`Camera::new`] the handedness is taken as given, which is what a scene
+    /// format with a camera transform (pbrt's left-handed camera space) needs for the
+    /// image not to come out mirrored. The vectors are normalised; `up` is made orthogonal
+    /// to `forward`.
+    ///
+    /// # Errors
+    /// A non-finite or degenerate frame, or a projection out of range (as in [`Camera::new`]).
+    pub fn from_frame(
+        eye: Vec3,
+        forward: Vec3,
+        right: Vec3,
+        up: Vec3,
+        projection: Projection,
+    ) -> Result<Self, SceneError> {
+        let probe = Self::new(eye, eye + forward, up, projection)?;
+        let forward = probe.forward;
+        let right = (right - forward * right.dot(forward)).try_normalize().ok_or_else(|| {
+            SceneError::Camera("the camera's right vector is parallel to its view direction".into())
+        })?;
+        let up = (up - forward * up.dot(forward) - right * up.dot(right))
+            .try_normalize()
+            .ok_or_else(|| SceneError::Camera("the camera's up vector is degenerate".into()))?;
+        Ok(Self { eye, forward, right, up, projection, screen: None })
+    }
+
+    /// Sets the screen window [x_min, x_max, y_min, y_max] that the image spans (in units
+    /// of the tangent of half the field of view for a perspective camera, of half the size
+    /// for an orthographic one).
+    ///
+    /// # Errors
+    /// A non-finite or empty window.
+    pub fn with_screen_window(mut self, window: [f32; 4]) -> Result<Self, SceneError> {
+        let [x0, x1, y0, y1] = window;
+        if !(window.iter().all(|v| v.is_finite()) && x0 < x1 && y0 < y1) {
+            return Err(SceneError::Camera(format!(
+                "screen window must be finite with min < max, got {window:?}"
+            )));
+        }
+        self.screen = Some(window);
+        Ok(self)
+    }
+
+    /// The unit right vector (image x).
+    #[must_use]
+    pub fn right(&self) -> Vec3 {
+        self.right
+    }
+
+    /// The unit up vector (image y, up).
+    #[must_use]
+    pub fn up(&self) -> Vec3 {
+        self.up
     }
 
     /// The eye point.
@@ -88,10 +146,14 @@ impl Camera {
     #[must_use]
     pub fn generate_ray(&self, film: Vec2, width: u32, height: u32) -> Ray {
         let (w, h) = (width as f32, height as f32);
-        let shorter = w.min(h);
-        // Screen coordinates: the shorter axis spans [−1, 1], y up.
-        let sx = (2.0 * film.x - w) / shorter;
-        let sy = (h - 2.0 * film.y) / shorter;
+        let (sx, sy) = match self.screen {
+            // Screen coordinates: the shorter axis spans [−1, 1], y up.
+            None => {
+                let shorter = w.min(h);
+                ((2.0 * film.x - w) / shorter, (h - 2.0 * film.y) / shorter)
+            }
+            Some([x0, x1, y0, y1]) => (x0 + (x1 - x0) * film.x / w, y1 - (y1 - y0) * film.y / h),
+        };
         match self.projection {
             Projection::Perspective { fov_degrees } => {
                 let tan_half = (0.5 * fov_degrees).to_radians().tan();
@@ -143,6 +205,22 @@ mod tests {
         assert_eq!(a.dir, b.dir);
         assert!((a.origin - Vec3::new(-4.0, 2.0, 5.0)).length() < 1e-5, "{}", a.origin);
         assert!((b.origin - Vec3::new(4.0, -2.0, 5.0)).length() < 1e-5);
+    }
+
+    #[test]
+    fn an_explicit_frame_keeps_its_handedness() {
+        let p = Projection::Perspective { fov_degrees: 90.0 };
+        // A left-handed frame: right is −x while looking down −z with y up.
+        let c = Camera::from_frame(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z, Vec3::NEG_X, Vec3::Y, p).unwrap();
+        assert!(c.generate_ray(Vec2::new(99.0, 25.0), 100, 50).dir.x < 0.0, "image right looks along −x");
+        // A screen window picks the quarter of the view to the upper right.
+        let c = cam(p).with_screen_window([0.0, 1.0, 0.0, 1.0]).unwrap();
+        let r = c.generate_ray(Vec2::new(0.0, 50.0), 100, 50);
+        assert!(
+            r.dir.x.abs() < 1e-6 && r.dir.y.abs() < 1e-6,
+            "the bottom-left corner is the centre of the view"
+        );
+        assert!(cam(p).with_screen_window([1.0, 0.0, 0.0, 1.0]).is_err());
     }
 
     #[test]

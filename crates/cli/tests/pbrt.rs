@@ -1,0 +1,146 @@
+//! pbrt-v4 scenes: Bitterli's cornell-box and veach-mis render with the framing of their
+//! Tungsten reference renders (the same objects at the same pixels), and malformed pbrt
+//! input exits 1 with a located message.
+#![allow(clippy::unwrap_used, reason = "a test fails by panicking")]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("whitted-pbrt-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The primitive id seen through each pixel centre of `scene` at `w`×`h` (−1 on a miss).
+fn prim_ids(scene: &Path, w: u32, h: u32, out_dir: &Path) -> Vec<f32> {
+    let out = out_dir.join("prim.pfm");
+    let o = Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args([
+            "render",
+            scene.to_str().unwrap(),
+            "--aov",
+            "prim",
+            "--size",
+            &format!("{w}x{h}"),
+            "--quiet",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (pw, ph, px) = whitted_formats::image_io::read_pfm(&out).unwrap();
+    assert_eq!((pw, ph), (w, h));
+    px.iter().map(|p| p.x).collect()
+}
+
+/// The reference render at `w`×`h`, as luminance in 0–255.
+fn reference_luma(name: &str, w: u32, h: u32) -> Vec<f32> {
+    let img = image::open(repo().join("scenes/pbrt").join(name).join("TungstenRender.png")).unwrap();
+    let small = img.resize_exact(w, h, image::imageops::FilterType::Triangle).to_luma8();
+    small.pixels().map(|p| f32::from(p.0[0])).collect()
+}
+
+/// The reference's edges: where the central-difference gradient of its luminance exceeds
+/// `threshold`, widened by one pixel.
+fn edges(luma: &[f32], w: usize, h: usize, threshold: f32) -> Vec<bool> {
+    let at = |x: usize, y: usize| luma[y * w + x];
+    let mut e = vec![false; w * h];
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let gx = at(x + 1, y) - at(x - 1, y);
+            let gy = at(x, y + 1) - at(x, y - 1);
+            if gx.hypot(gy) > threshold {
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (2, 1), (1, 2)] {
+                    let (xx, yy) = (x + dx - 1, y + dy - 1);
+                    e[yy * w + xx] = true;
+                }
+            }
+        }
+    }
+    e
+}
+
+/// The outline (pixels with a neighbour outside) of the pixels for which `inside` holds.
+fn outline(ids: &[f32], w: usize, h: usize, inside: impl Fn(f32) -> bool) -> Vec<(usize, usize)> {
+    let is = |x: usize, y: usize| inside(ids[y * w + x]);
+    let mut out = Vec::new();
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            if is(x, y) && (!is(x + 1, y) || !is(x - 1, y) || !is(x, y + 1) || !is(x, y - 1)) {
+                out.push((x, y));
+            }
+        }
+    }
+    out
+}
+
+/// The fraction of `points`, moved by `f`, that fall on the reference's edges.
+fn on_edges(
+    points: &[(usize, usize)],
+    e: &[bool],
+    w: usize,
+    h: usize,
+    f: impl Fn(usize, usize) -> (usize, usize),
+) -> f64 {
+    let hits = points.iter().map(|&(x, y)| f(x, y)).filter(|&(x, y)| x < w && y < h && e[y * w + x]).count();
+    hits as f64 / points.len().max(1) as f64
+}
+
+/// Our render puts the objects whose primitive ids satisfy `inside` where the reference
+/// has their outlines: at least `min` of our outline pixels lie on the reference's edges,
+/// and the same outline mirrored or moved by 4 pixels fits clearly worse (so the check can
+/// tell a wrong framing).
+fn check_framing(scene: &str, name: &str, w: u32, h: u32, inside: impl Fn(f32) -> bool, min: f64) {
+    let dir = temp_dir(name);
+    let ids = prim_ids(&repo().join(scene), w, h, &dir);
+    let (wu, hu) = (w as usize, h as usize);
+    let e = edges(&reference_luma(name, w, h), wu, hu, 6.0);
+    let points = outline(&ids, wu, hu, inside);
+    assert!(points.len() > 50, "{name}: {} outline pixels", points.len());
+    let ours = on_edges(&points, &e, wu, hu, |x, y| (x, y));
+    let mirrored = on_edges(&points, &e, wu, hu, |x, y| (wu - 1 - x, y));
+    let shifted = on_edges(&points, &e, wu, hu, |x, y| (x + 4, y));
+    let lowered = on_edges(&points, &e, wu, hu, |x, y| (x, y + 4));
+    eprintln!(
+        "{name}: outline on reference edges {ours:.3}; mirrored {mirrored:.3}, 4 px right {shifted:.3}, 4 px down {lowered:.3}"
+    );
+    assert!(ours >= min, "{name}: only {ours:.3} of the outline lies on the reference's edges");
+    for (what, other) in [("mirrored", mirrored), ("moved right", shifted), ("moved down", lowered)] {
+        assert!(
+            ours - other >= 0.1,
+            "{name}: the framing check cannot tell a {what} image ({other:.3} vs {ours:.3})"
+        );
+    }
+}
+
+#[test]
+fn cornell_box_has_the_reference_framing() {
+    // The two boxes: triangles 10–33 (after the floor, ceiling and three walls, two each).
+    check_framing(
+        "scenes/pbrt/cornell-box/scene-v4.pbrt",
+        "cornell-box",
+        128,
+        128,
+        |id| (10.0..=33.0).contains(&id),
+        0.93,
+    );
+}
+
+#[test]
+fn veach_mis_has_the_reference_framing() {
+    // The four plates: the first four meshes, 12 triangles each.
+    check_framing(
+        "scenes/pbrt/veach-mis/scene-v4.pbrt",
+        "veach-mis",
+        256,
+        144,
+        |id| (0.0..48.0).contains(&id),
+        0.9,
+    );
+}

@@ -1,0 +1,389 @@
+//! pbrt parameter lists: `"type name" value` pairs, where the value is one number, string
+//! or bool, or a bracketed list of them.
+
+use super::lexer::{Tok, Token};
+use crate::error::{FormatError, Location};
+use glam::{Vec2, Vec3};
+use std::cell::Cell;
+use std::path::Path;
+
+/// The value types a parameter declares.
+const TYPES: [&str; 17] = [
+    "integer",
+    "float",
+    "point2",
+    "vector2",
+    "point3",
+    "vector3",
+    "normal",
+    "normal3",
+    "point",
+    "vector",
+    "rgb",
+    "color",
+    "spectrum",
+    "blackbody",
+    "bool",
+    "string",
+    "texture",
+];
+
+/// The values of one parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Values {
+    /// Numbers (integer, float, points, vectors, normals, rgb, blackbody, spectrum pairs).
+    Nums(Vec<f64>),
+    /// Strings (string, texture, a named spectrum).
+    Strs(Vec<String>),
+    /// Booleans.
+    Bools(Vec<bool>),
+}
+
+/// One declared parameter.
+#[derive(Clone, Debug)]
+pub struct Param {
+    /// The declared type.
+    pub ty: String,
+    /// The name.
+    pub name: String,
+    /// The values.
+    pub values: Values,
+    /// The offset of the declaration, for messages.
+    pub offset: usize,
+    /// Whether a reader looked at it (unused parameters are reported).
+    pub used: Cell<bool>,
+}
+
+/// A statement's parameters, with what is needed for messages.
+pub struct Params<'a> {
+    /// The parameters in the order given.
+    pub list: Vec<Param>,
+    path: &'a Path,
+    text: &'a str,
+}
+
+/// Reads a parameter list starting at `tokens[*i]`, stopping at the first token that is
+/// not a quoted `"type name"` declaration.
+///
+/// # Errors
+/// A declaration that is not `"type name"`, an unknown type, a missing value, or values of
+/// the wrong kind for the type.
+pub fn parse<'a>(
+    tokens: &[Token],
+    i: &mut usize,
+    path: &'a Path,
+    text: &'a str,
+) -> Result<Params<'a>, FormatError> {
+    let err = |offset: usize, msg: String| FormatError::at(Location::from_offset(path, text, offset), msg);
+    let mut list = Vec::new();
+    while let Some(Token { tok: Tok::Str(decl), offset }) = tokens.get(*i) {
+        let offset = *offset;
+        let mut words = decl.split_whitespace();
+        let (Some(ty), Some(name), None) = (words.next(), words.next(), words.next()) else {
+            // A lone string after the parameters belongs to the next statement's syntax
+            // error, not here: a declaration always has two words.
+            return Err(err(
+                offset,
+                format!("expected a parameter declaration \"type name\", found \"{decl}\""),
+            ));
+        };
+        if !TYPES.contains(&ty) {
+            return Err(err(
+                offset,
+                format!("unknown parameter type \"{ty}\" (expected one of {})", TYPES.join(", ")),
+            ));
+        }
+        *i += 1;
+        let mut raw: Vec<&Token> = Vec::new();
+        match tokens.get(*i) {
+            Some(t @ Token { tok: Tok::Open, .. }) => {
+                let open = t.offset;
+                *i += 1;
+                loop {
+                    match tokens.get(*i) {
+                        Some(Token { tok: Tok::Close, .. }) => {
+                            *i += 1;
+                            break;
+                        }
+                        Some(t @ Token { tok: Tok::Open, .. }) => {
+                            return Err(err(t.offset, "unexpected '[' inside a parameter's values".into()));
+                        }
+                        Some(t) => {
+                            raw.push(t);
+                            *i += 1;
+                        }
+                        None => {
+                            return Err(err(
+                                open,
+                                format!("unterminated value list of \"{decl}\" (expected ']')"),
+                            ));
+                        }
+                    }
+                }
+            }
+            Some(t @ Token { tok: Tok::Num(_) | Tok::Str(_) | Tok::Word(_), .. }) if !matches!(&t.tok, Tok::Word(w) if w != "true" && w != "false") =>
+            {
+                raw.push(t);
+                *i += 1;
+            }
+            _ => return Err(err(offset, format!("expected a value for \"{decl}\""))),
+        }
+        let kind = match ty {
+            "bool" => "bools",
+            "string" | "texture" => "strings",
+            "spectrum" if matches!(raw.first().map(|t| &t.tok), Some(Tok::Str(_))) => "strings",
+            _ => "numbers",
+        };
+        let values = match kind {
+            "numbers" => Values::Nums(
+                raw.iter()
+                    .map(|t| match &t.tok {
+                        Tok::Num(v) => Ok(*v),
+                        _ => Err(err(
+                            t.offset,
+                            format!("expected numbers for \"{decl}\", found {}", describe(&t.tok)),
+                        )),
+                    })
+                    .collect::<Result<_, _>>()?,
+            ),
+            "strings" => Values::Strs(
+                raw.iter()
+                    .map(|t| match &t.tok {
+                        Tok::Str(s) => Ok(s.clone()),
+                        _ => Err(err(
+                            t.offset,
+                            format!("expected strings for \"{decl}\", found {}", describe(&t.tok)),
+                        )),
+                    })
+                    .collect::<Result<_, _>>()?,
+            ),
+            _ => Values::Bools(
+                raw.iter()
+                    .map(|t| match &t.tok {
+                        Tok::Word(w) if w == "true" => Ok(true),
+                        Tok::Word(w) if w == "false" => Ok(false),
+                        Tok::Str(s) if s == "true" => Ok(true),
+                        Tok::Str(s) if s == "false" => Ok(false),
+                        _ => Err(err(
+                            t.offset,
+                            format!("expected true or false for \"{decl}\", found {}", describe(&t.tok)),
+                        )),
+                    })
+                    .collect::<Result<_, _>>()?,
+            ),
+        };
+        let arity = match ty {
+            "point2" | "vector2" => 2,
+            "point3" | "vector3" | "normal" | "normal3" | "point" | "vector" | "rgb" | "color" => 3,
+            _ => 1,
+        };
+        if let Values::Nums(v) = &values
+            && (v.is_empty() || v.len() % arity != 0)
+        {
+            return Err(err(
+                offset,
+                format!("\"{decl}\" needs a multiple of {arity} numbers, found {}", v.len()),
+            ));
+        }
+        if let Values::Nums(v) = &values
+            && let Some(bad) = v.iter().find(|x| !x.is_finite() || x.abs() > f64::from(f32::MAX))
+        {
+            return Err(err(offset, format!("\"{decl}\" holds a value out of range: {bad}")));
+        }
+        list.push(Param { ty: ty.to_owned(), name: name.to_owned(), values, offset, used: Cell::new(false) });
+    }
+    Ok(Params { list, path, text })
+}
+
+fn describe(t: &Tok) -> String {
+    match t {
+        Tok::Num(v) => format!("the number {v}"),
+        Tok::Str(s) => format!("the string \"{s}\""),
+        Tok::Word(w) => format!("\"{w}\""),
+        Tok::Open => "'['".into(),
+        Tok::Close => "']'".into(),
+    }
+}
+
+impl Params<'_> {
+    fn find(&self, name: &str, types: &[&str]) -> Option<&Param> {
+        let p = self.list.iter().rev().find(|p| p.name == name && types.contains(&p.ty.as_str()))?;
+        p.used.set(true);
+        Some(p)
+    }
+
+    /// Where parameter `p` was declared.
+    pub fn location(&self, p: &Param) -> Location {
+        Location::from_offset(self.path, self.text, p.offset)
+    }
+
+    fn nums(&self, name: &str, types: &[&str]) -> Option<&[f64]> {
+        match &self.find(name, types)?.values {
+            Values::Nums(v) => Some(v),
+            _ => None,
+        }
+    }
+
+    /// A float (or integer) parameter.
+    pub fn float(&self, name: &str, default: f32) -> f32 {
+        self.nums(name, &["float", "integer"]).and_then(|v| v.first()).map_or(default, |&v| v as f32)
+    }
+
+    /// A float parameter, if given.
+    pub fn float_opt(&self, name: &str) -> Option<f32> {
+        self.nums(name, &["float", "integer"]).and_then(|v| v.first()).map(|&v| v as f32)
+    }
+
+    /// An integer parameter.
+    pub fn int(&self, name: &str, default: i64) -> i64 {
+        self.nums(name, &["integer"]).and_then(|v| v.first()).map_or(default, |&v| v as i64)
+    }
+
+    /// All values of a float array parameter.
+    pub fn floats(&self, name: &str) -> Option<Vec<f32>> {
+        self.nums(name, &["float", "integer"]).map(|v| v.iter().map(|&x| x as f32).collect())
+    }
+
+    /// All values of an integer array parameter.
+    pub fn ints(&self, name: &str) -> Option<&[f64]> {
+        self.nums(name, &["integer"])
+    }
+
+    /// A bool parameter.
+    pub fn bool(&self, name: &str, default: bool) -> bool {
+        match self.find(name, &["bool"]).map(|p| &p.values) {
+            Some(Values::Bools(b)) => b.first().copied().unwrap_or(default),
+            _ => default,
+        }
+    }
+
+    /// A string parameter.
+    pub fn string(&self, name: &str) -> Option<&str> {
+        match &self.find(name, &["string"])?.values {
+            Values::Strs(s) => s.first().map(String::as_str),
+            _ => None,
+        }
+    }
+
+    /// A texture reference.
+    pub fn texture(&self, name: &str) -> Option<&str> {
+        match &self.find(name, &["texture"])?.values {
+            Values::Strs(s) => s.first().map(String::as_str),
+            _ => None,
+        }
+    }
+
+    /// Point or vector values (3 numbers each).
+    pub fn vec3s(&self, name: &str) -> Option<Vec<Vec3>> {
+        let v = self.nums(name, &["point3", "point", "vector3", "vector", "normal", "normal3"])?;
+        Some(v.chunks_exact(3).map(|c| Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32)).collect())
+    }
+
+    /// A single point or vector.
+    pub fn vec3(&self, name: &str, default: Vec3) -> Vec3 {
+        self.vec3s(name).and_then(|v| v.first().copied()).unwrap_or(default)
+    }
+
+    /// 2D points (2 numbers each).
+    pub fn vec2s(&self, name: &str) -> Option<Vec<Vec2>> {
+        let v = self.nums(name, &["point2", "vector2"])?;
+        Some(v.chunks_exact(2).map(|c| Vec2::new(c[0] as f32, c[1] as f32)).collect())
+    }
+
+    /// A colour: `rgb`, or a constant `spectrum`, or a `blackbody` temperature (its
+    /// normalised colour, by a fit of the Planckian locus), or `None`. A spectrum given by
+    /// (wavelength, value) pairs becomes the mean value; a named spectrum is returned by
+    /// [`Params::named_spectrum`] instead.
+    pub fn colour(&self, name: &str) -> Option<Vec3> {
+        let p = self.find(name, &["rgb", "color", "spectrum", "blackbody", "float"])?;
+        match (&p.values, p.ty.as_str()) {
+            (Values::Nums(v), "rgb" | "color") => Some(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32)),
+            (Values::Nums(v), "blackbody") => Some(blackbody_rgb(v[0])),
+            (Values::Nums(v), "spectrum") if v.len() >= 2 => {
+                let n = v.len() / 2;
+                Some(Vec3::splat((v.chunks_exact(2).map(|c| c[1]).sum::<f64>() / n as f64) as f32))
+            }
+            (Values::Nums(v), _) => Some(Vec3::splat(v[0] as f32)),
+            _ => None,
+        }
+    }
+
+    /// The name of a named spectrum parameter (such as `"metal-Cu-eta"`), if it is one.
+    pub fn named_spectrum(&self, name: &str) -> Option<&str> {
+        match &self.find(name, &["spectrum"])?.values {
+            Values::Strs(s) => s.first().map(String::as_str),
+            _ => None,
+        }
+    }
+
+    /// The parameters nobody read, as "type name" with their locations.
+    pub fn unused(&self) -> Vec<(Location, String)> {
+        self.list
+            .iter()
+            .filter(|p| !p.used.get())
+            .map(|p| (self.location(p), format!("{} {}", p.ty, p.name)))
+            .collect()
+    }
+}
+
+/// The colour of a black body at `kelvin`, normalised to a maximum of 1 (Tanner Helland's
+/// fit of the Planckian locus in sRGB, 2012).
+fn blackbody_rgb(kelvin: f64) -> Vec3 {
+    let t = (kelvin / 100.0).clamp(10.0, 400.0);
+    let r = if t <= 66.0 { 255.0 } else { 329.698_727_446 * (t - 60.0).powf(-0.133_204_759_2) };
+    let g = if t <= 66.0 {
+        99.470_802_586_1 * t.ln() - 161.119_568_166_1
+    } else {
+        288.122_169_528_3 * (t - 60.0).powf(-0.075_514_849_2)
+    };
+    let b = if t >= 66.0 {
+        255.0
+    } else if t <= 19.0 {
+        0.0
+    } else {
+        138.517_731_223_1 * (t - 10.0).ln() - 305.044_792_730_7
+    };
+    let c = Vec3::new(r as f32, g as f32, b as f32).clamp(Vec3::ZERO, Vec3::splat(255.0)) / 255.0;
+    c.map(crate::image_io::srgb_to_linear) / c.map(crate::image_io::srgb_to_linear).max_element().max(1e-6)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::lexer::tokenize;
+    use super::*;
+
+    fn parse_str(s: &str) -> Result<Vec<Param>, String> {
+        let path = Path::new("t.pbrt");
+        let toks = tokenize(path, s).map_err(|e| e.to_string())?;
+        let mut i = 0;
+        parse(&toks, &mut i, path, s).map(|p| p.list).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn values_of_every_kind() {
+        let p = parse_str("\"float radius\" 2 \"rgb L\" [1 2 3] \"string filename\" \"a.ply\" \"bool twosided\" true \"integer indices\" [0 1 2]").unwrap();
+        assert_eq!(p.len(), 5);
+        assert_eq!(p[1].values, Values::Nums(vec![1.0, 2.0, 3.0]));
+        assert_eq!(p[2].values, Values::Strs(vec!["a.ply".into()]));
+        assert_eq!(p[3].values, Values::Bools(vec![true]));
+    }
+
+    #[test]
+    fn wrong_types_and_shapes_are_named() {
+        for (s, expected) in [
+            (
+                "\"float radius\" \"big\"",
+                "t.pbrt:1:16: expected numbers for \"float radius\", found the string \"big\"",
+            ),
+            ("\"rgb L\" [1 2]", "needs a multiple of 3 numbers, found 2"),
+            ("\"flaot radius\" 1", "unknown parameter type \"flaot\""),
+            ("\"radius\" 1", "expected a parameter declaration \"type name\""),
+            ("\"float radius\" [1 2", "unterminated value list"),
+            ("\"bool on\" 3", "expected true or false"),
+            ("\"float radius\"", "expected a value"),
+        ] {
+            let e = parse_str(s).unwrap_err();
+            assert!(e.contains(expected), "{s}: {e}");
+        }
+    }
+}
