@@ -144,3 +144,92 @@ fn veach_mis_has_the_reference_framing() {
         0.9,
     );
 }
+
+/// Runs `render FILE` on a malformed input: exit code 1, one `error: …` line, no panic,
+/// and the expected fragments.
+fn check_rejected(file: &Path, expected: &[&str]) {
+    let dir = temp_dir("rejected");
+    let o = Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args(["render", file.to_str().unwrap(), "-o", "x.png", "--quiet", "--size", "8x8"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    let name = file.file_name().unwrap().to_string_lossy();
+    assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+    let last = err.trim_end().lines().last().unwrap_or("");
+    assert!(last.starts_with("error: ") && !err.contains("panicked"), "{name}: {err}");
+    for e in expected {
+        assert!(last.contains(e), "{name}: {last:?} should contain {e:?}");
+    }
+}
+
+#[test]
+fn malformed_pbrt_exits_1_with_a_located_message() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/pbrt");
+    let cases: &[(&str, &[&str])] = &[
+        ("unterminated_string.pbrt", &["unterminated_string.pbrt:2:28", "unterminated string"]),
+        (
+            "wrong_param_type.pbrt",
+            &[
+                "wrong_param_type.pbrt:2:33",
+                "expected numbers for \"float radius\", found the string \"one\"",
+            ],
+        ),
+        ("unknown_statement.pbrt", &["unknown_statement.pbrt:2:1", "unknown statement \"Frobnicate\""]),
+        ("cycle_a.pbrt", &["Include cycle", "cycle_a.pbrt", "cycle_b.pbrt"]),
+        ("missing_ply.pbrt", &["missing_ply.pbrt:2:1", "missing.ply", "file not found"]),
+        ("bad_indices.pbrt", &["bad_indices.pbrt:2:1", "index 7 is out of range (the mesh has 3 vertices)"]),
+        (
+            "huge_resolution.pbrt",
+            &["huge_resolution.pbrt:1:1", "resolution 1000000000x1000000000 is out of range"],
+        ),
+        ("short_positions.pbrt", &["short_positions.pbrt:2:1", "index 2 is out of range"]),
+        (
+            "missing_numbers.pbrt",
+            &["missing_numbers.pbrt:2:1", "Translate: expected 3 numbers, found \"WorldBegin\""],
+        ),
+        (
+            "unbalanced_attributes.pbrt",
+            &["unbalanced_attributes.pbrt:2:1", "AttributeEnd without a matching AttributeBegin"],
+        ),
+        ("unknown_named_material.pbrt", &["unknown_named_material.pbrt:2:1", "no material named \"gold\""]),
+        ("unterminated_list.pbrt", &["unterminated_list.pbrt:2:31", "unterminated value list"]),
+        ("unknown_param_type.pbrt", &["unknown_param_type.pbrt:2:16", "unknown parameter type \"flaot\""]),
+        ("degenerate_lookat.pbrt", &["degenerate_lookat.pbrt:1:1", "LookAt: eye and look-at point coincide"]),
+        ("unknown_object.pbrt", &["unknown_object.pbrt:2:1", "no object named \"nothing\""]),
+        ("negative_radius.pbrt", &["negative_radius.pbrt:2:1", "radius must be positive"]),
+        ("ply_bad_face.pbrt", &["bad_face.ply", "face 0 uses vertex 5, but the file has 3 vertices"]),
+    ];
+    for (file, expected) in cases {
+        check_rejected(&dir.join(file), expected);
+    }
+}
+
+#[test]
+fn unsupported_statements_warn_once_with_their_place() {
+    let dir = temp_dir("warn");
+    std::fs::write(
+        dir.join("s.pbrt"),
+        "Film \"rgb\" \"integer xresolution\" [ 16 ] \"integer yresolution\" [ 16 ]\nCamera \"realistic\"\nWorldBegin\n\
+         MakeNamedMedium \"fog\" \"string type\" \"homogeneous\"\nShape \"curve\" \"point3 P\" [0 0 0 1 1 1 2 2 2 3 3 3]\n\
+         Shape \"curve\" \"point3 P\" [0 0 0 1 1 1 2 2 2 3 3 3]\nLightSource \"point\" \"rgb I\" [1 1 1] \"float brightness\" 2\n",
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args(["render", "s.pbrt", "-o", "x.png", "--quiet"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    for w in [
+        "s.pbrt:2:1: Camera \"realistic\" is not supported",
+        "s.pbrt:4:1: MakeNamedMedium is not supported",
+        "s.pbrt:5:1: Shape \"curve\" is not supported",
+        "s.pbrt:7:37: LightSource: parameter \"float brightness\" is not used",
+    ] {
+        assert!(err.contains(w), "{w} missing from {err}");
+    }
+    assert_eq!(err.matches("Shape \"curve\"").count(), 1, "one warning per kind: {err}");
+}

@@ -319,7 +319,8 @@ impl Reader {
                     let _ = p.float("lensradius", 0.0);
                     let _ = p.float("focaldistance", 1e6);
                     let _ = p.float("frameaspectratio", 0.0);
-                    self.camera = Some(CameraStatement { camera_from_world, kind, fov, screen_window: window });
+                    self.camera =
+                        Some(CameraStatement { camera_from_world, kind, fov, screen_window: window });
                     self.report_unused(&p, "Camera");
                 }
                 "Film" => {
@@ -876,9 +877,9 @@ impl Reader {
                 let _ = p.string("displacement");
                 let _ = p.float("edgelength", 1.0);
                 let m = read_ply(&file).map_err(|e| match e {
-                    FormatError::Io { .. } => FormatError::at(
+                    FormatError::Io { message, .. } => FormatError::at(
                         at.clone(),
-                        format!("Shape \"plymesh\": cannot read \"{}\": {e}", file.display()),
+                        format!("Shape \"plymesh\": cannot read \"{}\": {message}", file.display()),
                     ),
                     other => other,
                 })?;
@@ -997,7 +998,9 @@ impl Reader {
         let (w, h, filename) = self.film.clone();
         self.builder.film.width = w;
         self.builder.film.height = h;
-        if let Some(CameraStatement { camera_from_world, kind, fov, screen_window: window }) = self.camera.take() {
+        if let Some(CameraStatement { camera_from_world, kind, fov, screen_window: window }) =
+            self.camera.take()
+        {
             let world_from_camera = camera_from_world.inverse();
             let eye = world_from_camera.transform_point3(Vec3::ZERO);
             let forward = world_from_camera.transform_vector3(Vec3::Z);
