@@ -14,7 +14,7 @@
 use std::path::{Path, PathBuf};
 use whitted_accel::{AccelKind, BuildParams, build};
 use whitted_formats::image_io::{read_png_rgb8, srgb8_bytes};
-use whitted_formats::{load_scene, write_image};
+use whitted_formats::{load_input, write_image};
 use whitted_render::{Film, RenderOptions, render};
 
 fn repo() -> PathBuf {
@@ -24,7 +24,7 @@ fn repo() -> PathBuf {
 /// Renders `scene` at `width` pixels wide (the height keeps the scene's aspect ratio) with
 /// `spp` samples on a pool of `threads`, with the scene's own structure or `accel`.
 fn render_small(scene: &str, width: u32, spp: u32, threads: usize, accel: Option<AccelKind>) -> Film {
-    let loaded = load_scene(&repo().join("scenes").join(scene)).unwrap();
+    let loaded = load_input(&repo().join("scenes").join(scene)).unwrap();
     let mut b = loaded.builder;
     let aspect = b.film.height as f32 / b.film.width as f32;
     b.film.width = width;
@@ -51,7 +51,8 @@ fn check_golden(scene: &str, width: u32, spp: u32) {
         assert_eq!(differing, 0, "{scene}: {kind} differs from the scene's structure in {differing} pixels");
     }
 
-    let reference = repo().join("crates/cli/tests/golden").join(Path::new(scene).with_extension("png"));
+    let flat = scene.replace('/', "-");
+    let reference = repo().join("crates/cli/tests/golden").join(Path::new(&flat).with_extension("png"));
     if std::env::var_os("WHITTED_BLESS").is_some() {
         write_image(&reference, one.width(), one.height(), one.pixels(), 0.0).unwrap();
         return;
@@ -64,7 +65,7 @@ fn check_golden(scene: &str, width: u32, spp: u32) {
     let big = diffs.iter().filter(|&&d| d > 2).count();
     let mean = diffs.iter().sum::<u32>() as f64 / diffs.len() as f64;
     if big * 200 > diffs.len() || mean > 0.25 {
-        let out = std::env::temp_dir().join(Path::new(scene).with_extension("actual.png"));
+        let out = std::env::temp_dir().join(Path::new(&flat).with_extension("actual.png"));
         write_image(&out, one.width(), one.height(), one.pixels(), 0.0).unwrap();
         panic!(
             "{scene}: {big} of {} channel values differ by more than 2 codes, mean difference {mean:.3}; \
@@ -93,6 +94,17 @@ fn bunny_scene_matches_its_reference() {
 #[test]
 fn teapot_scene_matches_its_reference() {
     check_golden("teapot.toml", 80, 1);
+}
+
+#[test]
+fn gltf_scene_matches_its_reference() {
+    check_golden("gltf/glass.gltf", 90, 2);
+}
+
+#[test]
+fn pbrt_scenes_match_their_references() {
+    check_golden("pbrt/cornell-box/scene-v4.pbrt", 48, 4);
+    check_golden("pbrt/veach-mis/scene-v4.pbrt", 96, 2);
 }
 
 /// A scene with NaN and infinite vertices renders the same image as without them: the

@@ -207,6 +207,26 @@ fn malformed_pbrt_exits_1_with_a_located_message() {
 }
 
 #[test]
+fn malformed_gltf_exits_1_with_a_clear_message() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed/gltf");
+    let cases: &[(&str, &[&str])] = &[
+        ("not_json.gltf", &["not_json.gltf", "not a valid glTF 2.0 file", "line 1 column 30"]),
+        ("bad_index.gltf", &["bad_index.gltf", "index 9 is out of range (the primitive has 3 vertices)"]),
+        (
+            "bad_accessor.gltf",
+            &["meshes[0].primitives[0].attributes.POSITION = 7, but there are 2 accessors"],
+        ),
+        ("huge_count.gltf", &["huge_count.gltf", "1073741824 elements"]),
+        ("missing_buffer.gltf", &["the buffer", "missing.bin", "file not found"]),
+        ("truncated.glb", &["truncated.glb", "the GLB header says 1000 bytes, the file holds 22"]),
+        ("wrong_version.gltf", &["glTF version \"1.0\" is not supported"]),
+    ];
+    for (file, expected) in cases {
+        check_rejected(&dir.join(file), expected);
+    }
+}
+
+#[test]
 fn unsupported_statements_warn_once_with_their_place() {
     let dir = temp_dir("warn");
     std::fs::write(

@@ -6,6 +6,8 @@
 #![deny(missing_docs)]
 
 pub mod error;
+mod gltf_check;
+pub mod gltf_scene;
 pub mod heatmap;
 pub mod image_io;
 pub mod io;

@@ -749,8 +749,8 @@ pub fn scene_for_mesh(path: &Path) -> Result<LoadedScene, FormatError> {
     Ok(LoadedScene { builder, output: None, exposure: 0.0, warnings })
 }
 
-/// Reads a scene file (`.toml`, or pbrt-v4 `.pbrt`) or a bare mesh file (`.obj`, `.ply`,
-/// optionally `.gz`).
+/// Reads a scene file (`.toml`, pbrt-v4 `.pbrt`, glTF 2.0 `.gltf`/`.glb`) or a bare mesh
+/// file (`.obj`, `.ply`, optionally `.gz`).
 ///
 /// # Errors
 /// As [`load_scene`] and [`scene_for_mesh`].
@@ -758,6 +758,7 @@ pub fn load_input(path: &Path) -> Result<LoadedScene, FormatError> {
     match crate::io::format_extension(path).as_deref() {
         Some("obj" | "ply") => scene_for_mesh(path),
         Some("pbrt") => crate::pbrt::load_pbrt(path),
+        Some("gltf" | "glb") => crate::gltf_scene::load_gltf(path),
         _ => load_scene(path),
     }
 }

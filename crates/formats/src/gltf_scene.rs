@@ -1,0 +1,348 @@
+//! glTF 2.0 scenes (`.gltf` with external or embedded base64 buffers, `.glb`), through
+//! the `gltf` crate: the node hierarchy, triangle meshes, perspective and orthographic
+//! cameras, `KHR_lights_punctual`, and metallic-roughness materials with
+//! `KHR_materials_transmission`, `KHR_materials_ior` and `KHR_materials_emissive_strength`.
+
+use crate::error::{FormatError, Warnings};
+use crate::image_io::srgb_to_linear;
+use crate::scene::LoadedScene;
+use glam::{Mat4, Vec2, Vec3};
+use std::path::Path;
+use std::sync::Arc;
+use whitted_geom::Aabb;
+use whitted_render::{
+    Camera, Dielectric, Image, Light, Material, MaterialId, Mesh, MirrorFresnel, Projection, SceneBuilder,
+    Texture,
+};
+
+/// The most vertices or indices a glTF primitive may have: checked before reading, as
+/// a guard on top of the crate's own accessor bounds checks.
+const MAX_ELEMENTS: usize = 1 << 28;
+
+fn bad(path: &Path, message: impl Into<String>) -> FormatError {
+    FormatError::invalid(path, message)
+}
+
+/// Reads the glTF 2.0 file at `path`.
+///
+/// # Errors
+/// The file or a buffer or image it names cannot be read, the document is not valid
+/// glTF, or a primitive's data is inconsistent (indices out of range, mismatched counts).
+pub fn load_gltf(path: &Path) -> Result<LoadedScene, FormatError> {
+    let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, &e))?;
+    let json = crate::gltf_check::document_json(&bytes)
+        .map_err(|e| bad(path, format!("not a valid glTF 2.0 file: {e}")))?;
+    crate::gltf_check::check_references(&json)
+        .map_err(|e| bad(path, format!("not a valid glTF 2.0 file: {e}")))?;
+    let version = json.pointer("/asset/version").and_then(serde_json::Value::as_str).unwrap_or("");
+    if !version.starts_with("2.") {
+        return Err(bad(path, format!("glTF version \"{version}\" is not supported (expected 2.x)")));
+    }
+    // Name a missing external buffer or image file (the crate's error does not).
+    let dir = path.parent().unwrap_or(Path::new(""));
+    for key in ["buffers", "images"] {
+        for item in json.get(key).and_then(serde_json::Value::as_array).into_iter().flatten() {
+            if let Some(uri) = item.get("uri").and_then(serde_json::Value::as_str)
+                && !uri.starts_with("data:")
+            {
+                let file = dir.join(uri);
+                if !file.exists() {
+                    return Err(bad(
+                        path,
+                        format!(
+                            "the {} \"{}\" cannot be read: file not found",
+                            &key[..key.len() - 1],
+                            file.display()
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    let (doc, buffers, images) = gltf::import(path).map_err(|e| match e {
+        gltf::Error::Io(io) => FormatError::io(path, &io),
+        other => bad(path, format!("not a valid glTF 2.0 file: {other}")),
+    })?;
+    let mut b = SceneBuilder::new();
+    let mut warnings = Warnings::default();
+    b.settings.ambient = Vec3::splat(0.03);
+    b.settings.background = Vec3::splat(0.05);
+    b.film.width = 1024;
+    b.film.height = 768;
+
+    // Materials, by glTF index; the default material last.
+    let textures: Vec<Option<Arc<Image>>> = images.iter().map(image_of).collect();
+    let mut materials: Vec<MaterialId> = Vec::new();
+    for m in doc.materials() {
+        let mat = material(&m, &textures, &mut warnings, path);
+        mat.validate().map_err(|e| bad(path, e.to_string()))?;
+        materials.push(b.add_material(mat));
+    }
+    let default = b.add_material(Material {
+        specular: Vec3::splat(0.04),
+        exponent: 50.0,
+        ..Material::matte("glTF default", Vec3::ONE)
+    });
+
+    let scene = doc
+        .default_scene()
+        .or_else(|| doc.scenes().next())
+        .ok_or_else(|| bad(path, "the file has no scene"))?;
+    let mut camera: Option<(Camera, Option<f32>)> = None;
+    let mut bounds = Aabb::EMPTY;
+    let mut stack: Vec<(gltf::Node<'_>, Mat4, usize)> =
+        scene.nodes().map(|n| (n, Mat4::IDENTITY, 0)).collect();
+    while let Some((node, parent, depth)) = stack.pop() {
+        if depth > 256 {
+            return Err(bad(path, "the node hierarchy is nested more than 256 deep"));
+        }
+        let local = Mat4::from_cols_array_2d(&node.transform().matrix());
+        let world = parent * local;
+        if !world.is_finite() {
+            return Err(bad(path, format!("node {} has a non-finite transform", node.index())));
+        }
+        if let Some(mesh) = node.mesh() {
+            for prim in mesh.primitives() {
+                if prim.mode() != gltf::mesh::Mode::Triangles {
+                    warnings.push(format!(
+                        "{}: mesh {}: primitives of mode {:?} are not supported; skipped",
+                        path.display(),
+                        mesh.index(),
+                        prim.mode()
+                    ));
+                    continue;
+                }
+                let m = prim.material().index().map_or(default, |i| materials[i]);
+                let mut out = primitive(&prim, &buffers, m, path)?;
+                out.transform(&glam::Affine3A::from_mat4(world));
+                bounds = out.positions.iter().fold(bounds, |a, p| a.including(*p));
+                b.add_mesh(out).map_err(|e| bad(path, e.to_string()))?;
+            }
+        }
+        if let Some(c) = node.camera()
+            && camera.is_none()
+        {
+            camera = Some(camera_of(&c, world, path)?);
+        }
+        if let Some(l) = node.light() {
+            light(&l, world, &mut b, &mut warnings, path)?;
+        }
+        stack.extend(node.children().map(|c| (c, world, depth + 1)));
+    }
+
+    match camera {
+        Some((c, aspect)) => {
+            b.set_camera(c);
+            if let Some(a) = aspect.filter(|a| a.is_finite() && *a > 0.0) {
+                b.film.height = ((1024.0 / a).round() as u32).clamp(1, whitted_render::film::MAX_IMAGE_SIDE);
+            }
+        }
+        None if !bounds.is_empty() => {
+            let (c, r) = (bounds.centroid(), (0.5 * bounds.diagonal().length()).max(1e-6));
+            let eye = c + Vec3::new(0.45, 0.35, 1.0).normalize() * r * 3.0;
+            b.set_camera(
+                Camera::new(eye, c, Vec3::Y, Projection::Perspective { fov_degrees: 40.0 })
+                    .map_err(|e| bad(path, e.to_string()))?,
+            );
+            warnings.push(format!("{}: no camera; one frames the scene's bounds", path.display()));
+        }
+        None => {}
+    }
+    if b.materials().is_empty() || doc.meshes().len() == 0 {
+        warnings.push(format!("{}: the scene has no meshes", path.display()));
+    }
+    Ok(LoadedScene { builder: b, output: None, exposure: 0.0, warnings })
+}
+
+/// A texture image as linear RGB (the base colour is sRGB-encoded in glTF).
+fn image_of(data: &gltf::image::Data) -> Option<Arc<Image>> {
+    use gltf::image::Format;
+    let (w, h) = (data.width, data.height);
+    let n = w as usize * h as usize;
+    let px = &data.pixels;
+    let texels: Vec<Vec3> = match data.format {
+        Format::R8G8B8 if px.len() >= 3 * n => {
+            px.chunks_exact(3).map(|c| Vec3::new(c[0].into(), c[1].into(), c[2].into()) / 255.0).collect()
+        }
+        Format::R8G8B8A8 if px.len() >= 4 * n => {
+            px.chunks_exact(4).map(|c| Vec3::new(c[0].into(), c[1].into(), c[2].into()) / 255.0).collect()
+        }
+        Format::R8 if px.len() >= n => px.iter().map(|&c| Vec3::splat(f32::from(c) / 255.0)).collect(),
+        _ => return None,
+    };
+    let texels = texels.into_iter().take(n).map(|c| c.map(srgb_to_linear)).collect();
+    Image::new(w, h, texels).map(Arc::new)
+}
+
+/// glTF's metallic-roughness material as Whitted's (see `docs/gltf.md`): the base colour
+/// is the diffuse colour of the dielectric part and F₀ of the metallic part (glTF 2.0
+/// spec, Appendix B); α = roughness² gives the Phong exponent 2/α² − 2.
+fn material(
+    m: &gltf::Material<'_>,
+    textures: &[Option<Arc<Image>>],
+    warnings: &mut Warnings,
+    path: &Path,
+) -> Material {
+    let pbr = m.pbr_metallic_roughness();
+    let [r, g, bl, _] = pbr.base_color_factor();
+    let base = Vec3::new(r, g, bl);
+    let metallic = pbr.metallic_factor().clamp(0.0, 1.0);
+    let alpha = pbr.roughness_factor().clamp(0.01, 1.0).powi(2);
+    let exponent = (2.0 / (alpha * alpha) - 2.0).clamp(1.0, 10_000.0);
+    let name = m.name().map_or_else(|| format!("glTF material {}", m.index().unwrap_or(0)), str::to_owned);
+    let diffuse = match pbr
+        .base_color_texture()
+        .and_then(|t| textures.get(t.texture().source().index()).cloned().flatten())
+    {
+        Some(image) => Texture::Image { image, tint: base * (1.0 - metallic), scale: Vec2::ONE },
+        None => Texture::Constant(base * (1.0 - metallic)),
+    };
+    if pbr.metallic_roughness_texture().is_some()
+        || m.normal_texture().is_some()
+        || m.occlusion_texture().is_some()
+    {
+        warnings.push(format!(
+            "{}: material \"{name}\": metallic-roughness, normal and occlusion textures are not used",
+            path.display()
+        ));
+    }
+    let f0 = Vec3::splat(0.04).lerp(base, metallic);
+    let [er, eg, eb] = m.emissive_factor();
+    let emission = Vec3::new(er, eg, eb) * m.emissive_strength().unwrap_or(1.0);
+    let transmission = m.transmission().map_or(0.0, |t| t.transmission_factor().clamp(0.0, 1.0));
+    let mut mat = Material {
+        name,
+        ambient: Vec3::ONE,
+        diffuse,
+        specular: f0,
+        exponent,
+        mirror: f0 * (1.0 - alpha).max(0.0),
+        mirror_fresnel: MirrorFresnel::Schlick,
+        dielectric: None,
+        emission,
+    };
+    if transmission > 0.0 {
+        let ior = m.ior().unwrap_or(1.5).max(1.0);
+        mat.dielectric = Some(Dielectric { ior, transmit: base * transmission, absorption: Vec3::ZERO });
+        mat.mirror = Vec3::ZERO;
+        mat.mirror_fresnel = MirrorFresnel::None;
+        mat.ambient = Vec3::splat(1.0 - transmission);
+        mat.diffuse = Texture::Constant(base * (1.0 - metallic) * (1.0 - transmission));
+        mat.specular = Vec3::ONE;
+    }
+    mat
+}
+
+/// One triangle primitive as a mesh: positions, normals and uv 0 (v flipped: glTF's v runs
+/// down the image, whitted's up), with every index checked.
+fn primitive(
+    p: &gltf::Primitive<'_>,
+    buffers: &[gltf::buffer::Data],
+    material: MaterialId,
+    path: &Path,
+) -> Result<Mesh, FormatError> {
+    let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
+    for (_, a) in p.attributes() {
+        if a.count() > MAX_ELEMENTS {
+            return Err(bad(path, format!("an accessor of {} elements is larger than supported", a.count())));
+        }
+    }
+    let positions: Vec<Vec3> = reader
+        .read_positions()
+        .ok_or_else(|| bad(path, "a primitive has no POSITION"))?
+        .map(Vec3::from)
+        .collect();
+    let n = positions.len();
+    let normals: Vec<Vec3> = reader.read_normals().map(|it| it.map(Vec3::from).collect()).unwrap_or_default();
+    let uvs: Vec<Vec2> = reader
+        .read_tex_coords(0)
+        .map(|t| t.into_f32().map(|[u, v]| Vec2::new(u, 1.0 - v)).collect())
+        .unwrap_or_default();
+    if !normals.is_empty() && normals.len() != n || !uvs.is_empty() && uvs.len() != n {
+        return Err(bad(path, "a primitive's NORMAL or TEXCOORD_0 count differs from its POSITION count"));
+    }
+    let flat: Vec<u32> = match reader.read_indices() {
+        Some(i) => i.into_u32().collect(),
+        None => (0..n as u32).collect(),
+    };
+    if !flat.len().is_multiple_of(3) {
+        return Err(bad(path, format!("{} indices is not a multiple of 3", flat.len())));
+    }
+    if let Some(&i) = flat.iter().find(|&&i| i as usize >= n) {
+        return Err(bad(path, format!("index {i} is out of range (the primitive has {n} vertices)")));
+    }
+    let indices = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let mut mesh = Mesh { positions, normals, uvs, indices, materials: vec![material] };
+    if mesh.normals.is_empty() {
+        mesh.compute_vertex_normals();
+    }
+    Ok(mesh)
+}
+
+/// A glTF camera looks down its node's −z with +y up and +x right (glTF 2.0 spec, §3.10).
+/// Returns the camera and the aspect ratio it asks for.
+fn camera_of(c: &gltf::Camera<'_>, world: Mat4, path: &Path) -> Result<(Camera, Option<f32>), FormatError> {
+    let eye = world.transform_point3(Vec3::ZERO);
+    let forward = world.transform_vector3(Vec3::NEG_Z);
+    let right = world.transform_vector3(Vec3::X);
+    let up = world.transform_vector3(Vec3::Y);
+    let (projection, aspect) = match c.projection() {
+        gltf::camera::Projection::Perspective(p) => {
+            let aspect = p.aspect_ratio();
+            let yfov = p.yfov();
+            // whitted's field of view is on the shorter image axis.
+            let fov = match aspect {
+                Some(a) if a < 1.0 => 2.0 * ((0.5 * yfov).tan() * a).atan(),
+                _ => yfov,
+            };
+            (Projection::Perspective { fov_degrees: fov.to_degrees().clamp(1e-3, 179.0) }, aspect)
+        }
+        gltf::camera::Projection::Orthographic(o) => {
+            let (x, y) = (o.xmag().abs(), o.ymag().abs());
+            (Projection::Orthographic { size: 2.0 * x.min(y).max(1e-6) }, (y > 0.0).then(|| x / y))
+        }
+    };
+    let cam =
+        Camera::from_frame(eye, forward, right, up, projection).map_err(|e| bad(path, e.to_string()))?;
+    Ok((cam, aspect))
+}
+
+/// `KHR_lights_punctual`: intensities carry over as they are (candela for point and spot
+/// lights → intensity, lux for directional lights → irradiance); `range` is not used.
+fn light(
+    l: &gltf::khr_lights_punctual::Light<'_>,
+    world: Mat4,
+    b: &mut SceneBuilder,
+    warnings: &mut Warnings,
+    path: &Path,
+) -> Result<(), FormatError> {
+    use gltf::khr_lights_punctual::Kind;
+    let colour = Vec3::from(l.color()) * l.intensity();
+    let position = world.transform_point3(Vec3::ZERO);
+    let direction = world
+        .transform_vector3(Vec3::NEG_Z)
+        .try_normalize()
+        .ok_or_else(|| bad(path, "a light's node transform is degenerate"))?;
+    if l.range().is_some() {
+        warnings.push(format!(
+            "{}: light range is not used (lights fall off with the inverse square)",
+            path.display()
+        ));
+    }
+    let light = match l.kind() {
+        Kind::Point => Light::Point { position, intensity: colour },
+        Kind::Directional => Light::Directional { direction, irradiance: colour },
+        Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+            let outer = outer_cone_angle.clamp(0.0, std::f32::consts::FRAC_PI_2);
+            let inner = inner_cone_angle.clamp(0.0, outer);
+            Light::Spot {
+                position,
+                direction,
+                intensity: colour,
+                cos_cone: outer.cos(),
+                cos_falloff_start: inner.cos(),
+            }
+        }
+    };
+    b.add_light(light).map_err(|e| bad(path, e.to_string()))
+}
