@@ -30,7 +30,16 @@ fn bad(path: &Path, message: impl Into<String>) -> FormatError {
 /// glTF, or a primitive's data is inconsistent (indices out of range, mismatched counts).
 pub fn load_gltf(path: &Path) -> Result<LoadedScene, FormatError> {
     let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, &e))?;
-    let json = crate::gltf_check::document_json(&bytes)
+    parse_gltf(&bytes, path)
+}
+
+/// Reads a glTF 2.0 document from `bytes` (`.gltf` JSON or `.glb`); `path` names it in
+/// messages and external buffers and images resolve from its folder.
+///
+/// # Errors
+/// As [`load_gltf`].
+pub fn parse_gltf(bytes: &[u8], path: &Path) -> Result<LoadedScene, FormatError> {
+    let json = crate::gltf_check::document_json(bytes)
         .map_err(|e| bad(path, format!("not a valid glTF 2.0 file: {e}")))?;
     crate::gltf_check::check_references(&json)
         .map_err(|e| bad(path, format!("not a valid glTF 2.0 file: {e}")))?;
@@ -59,10 +68,17 @@ pub fn load_gltf(path: &Path) -> Result<LoadedScene, FormatError> {
             }
         }
     }
-    let (doc, buffers, images) = gltf::import(path).map_err(|e| match e {
+    let base = path.parent().unwrap_or(Path::new(""));
+    let gltf_file =
+        gltf::Gltf::from_slice(bytes).map_err(|e| bad(path, format!("not a valid glTF 2.0 file: {e}")))?;
+    let import_error = |e: gltf::Error| match e {
         gltf::Error::Io(io) => FormatError::io(path, &io),
         other => bad(path, format!("not a valid glTF 2.0 file: {other}")),
-    })?;
+    };
+    let buffers = gltf::import_buffers(&gltf_file.document, Some(base), gltf_file.blob.clone())
+        .map_err(import_error)?;
+    let images = gltf::import_images(&gltf_file.document, Some(base), &buffers).map_err(import_error)?;
+    let doc = gltf_file.document;
     let mut b = SceneBuilder::new();
     let mut warnings = Warnings::default();
     b.settings.ambient = Vec3::splat(0.03);

@@ -114,7 +114,15 @@ fn ply_error(path: &Path, e: &ParseError) -> FormatError {
 /// # Errors
 /// A malformed or truncated file, a face index out of range, or no `vertex` element.
 pub fn read_ply(path: &Path) -> Result<PlyMesh, FormatError> {
-    let mut reader = Reader::new(io::open(path)?);
+    parse_ply(path, io::open(path)?)
+}
+
+/// Reads a PLY file from `source`; `path` names it in messages.
+///
+/// # Errors
+/// As [`read_ply`].
+pub fn parse_ply(path: &Path, source: impl std::io::BufRead) -> Result<PlyMesh, FormatError> {
+    let mut reader = Reader::new(source);
     let header = Parser::<DefaultElement>::new().read_header(&mut reader).map_err(|e| ply_error(path, &e))?;
     if !header.elements.contains_key("vertex") {
         return Err(FormatError::invalid(path, "the PLY header declares no \"vertex\" element"));

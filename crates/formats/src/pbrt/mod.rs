@@ -32,8 +32,18 @@ const MAX_INCLUDE_DEPTH: usize = 32;
 /// A file cannot be read, a statement is malformed or unknown, a mesh it names cannot be
 /// read, or an `Include` forms a cycle.
 pub fn load_pbrt(path: &Path) -> Result<LoadedScene, FormatError> {
+    let text = read_text(path)?;
+    parse_pbrt(&text, path)
+}
+
+/// Reads pbrt-v4 scene `text`; `path` names it in messages, and files it includes are read
+/// relative to its folder.
+///
+/// # Errors
+/// As [`load_pbrt`].
+pub fn parse_pbrt(text: &str, path: &Path) -> Result<LoadedScene, FormatError> {
     let mut r = Reader::new();
-    r.file(path, &mut Vec::new())?;
+    r.text(path, text, &mut Vec::new())?;
     r.finish()
 }
 
@@ -143,9 +153,14 @@ impl Reader {
             ));
         }
         let text = read_text(path)?;
-        let tokens = tokenize(path, &text)?;
+        self.text(path, &text, including)
+    }
+
+    fn text(&mut self, path: &Path, text: &str, including: &mut Vec<PathBuf>) -> Result<(), FormatError> {
+        let canonical = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+        let tokens = tokenize(path, text)?;
         including.push(canonical);
-        let result = self.statements(path, &text, &tokens, including);
+        let result = self.statements(path, text, &tokens, including);
         including.pop();
         result
     }
