@@ -200,6 +200,8 @@ fn malformed_pbrt_exits_1_with_a_located_message() {
         ("unknown_object.pbrt", &["unknown_object.pbrt:2:1", "no object named \"nothing\""]),
         ("negative_radius.pbrt", &["negative_radius.pbrt:2:1", "radius must be positive"]),
         ("ply_bad_face.pbrt", &["bad_face.ply", "face 0 uses vertex 5, but the file has 3 vertices"]),
+        // Found by fuzzing: an escaped multi-byte character split a UTF-8 character.
+        ("escaped_multibyte.pbrt", &["escaped_multibyte.pbrt:2:7", "unterminated string"]),
     ];
     for (file, expected) in cases {
         check_rejected(&dir.join(file), expected);
@@ -220,6 +222,19 @@ fn malformed_gltf_exits_1_with_a_clear_message() {
         ("missing_buffer.gltf", &["the buffer", "missing.bin", "file not found"]),
         ("truncated.glb", &["truncated.glb", "the GLB header says 1000 bytes, the file holds 22"]),
         ("wrong_version.gltf", &["glTF version \"1.0\" is not supported"]),
+        // Found by fuzzing: float indices reach `unreachable!` inside the gltf crate.
+        (
+            "float_indices.gltf",
+            &[
+                "float_indices.gltf",
+                "meshes[0].primitives[0].indices (accessor 1) must be unsigned integer SCALAR",
+            ],
+        ),
+        // Found by fuzzing: the gltf crate unwraps an image's MIME type.
+        (
+            "image_without_mime_type.gltf",
+            &["image_without_mime_type.gltf", "images[0] has a bufferView but no mimeType"],
+        ),
     ];
     for (file, expected) in cases {
         check_rejected(&dir.join(file), expected);

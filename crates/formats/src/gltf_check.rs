@@ -85,6 +85,105 @@ pub fn check_references(doc: &Value) -> Result<(), String> {
             }
         }
     }
+    // What the `gltf` crate's readers assume of the accessors a primitive uses (it reaches
+    // `unreachable!` otherwise): indices are unsigned integer scalars, positions and normals
+    // float 3-vectors, texture coordinates 2-vectors of float or normalised u8/u16; and
+    // every accessor's bytes lie inside its buffer view and every view inside its buffer.
+    let accessors = each("accessors");
+    let kind = |a: usize| {
+        let acc = accessors.get(a)?;
+        Some((acc.get("componentType")?.as_u64()?, acc.get("type")?.as_str()?.to_owned()))
+    };
+    for (i, mesh) in each("meshes").iter().enumerate() {
+        for (p, prim) in list(mesh, "primitives").iter().enumerate() {
+            let at = format!("meshes[{i}].primitives[{p}]");
+            let expect = |what: &str,
+                          a: Option<&Value>,
+                          ok: &dyn Fn(u64, &str) -> bool,
+                          needs: &str|
+             -> Result<(), String> {
+                let Some(a) = a.and_then(Value::as_u64) else { return Ok(()) };
+                match kind(a as usize) {
+                    Some((ct, ty)) if ok(ct, &ty) => Ok(()),
+                    _ => Err(format!("{at}.{what} (accessor {a}) must be {needs}")),
+                }
+            };
+            expect(
+                "indices",
+                prim.get("indices"),
+                &|ct, ty| matches!(ct, 5121 | 5123 | 5125) && ty == "SCALAR",
+                "unsigned integer SCALAR",
+            )?;
+            let attrs = prim.get("attributes");
+            expect(
+                "attributes.POSITION",
+                attrs.and_then(|a| a.get("POSITION")),
+                &|ct, ty| ct == 5126 && ty == "VEC3",
+                "float VEC3",
+            )?;
+            expect(
+                "attributes.NORMAL",
+                attrs.and_then(|a| a.get("NORMAL")),
+                &|ct, ty| ct == 5126 && ty == "VEC3",
+                "float VEC3",
+            )?;
+            for (name, a) in attrs.and_then(Value::as_object).into_iter().flatten() {
+                if name.starts_with("TEXCOORD_") {
+                    expect(
+                        &format!("attributes.{name}"),
+                        Some(a),
+                        &|ct, ty| matches!(ct, 5126 | 5121 | 5123) && ty == "VEC2",
+                        "VEC2 of float, u8 or u16",
+                    )?;
+                }
+            }
+        }
+    }
+    let views = each("bufferViews");
+    let buffers = each("buffers");
+    let num = |v: &Value, key: &str| v.get(key).and_then(Value::as_u64).unwrap_or(0);
+    for (i, v) in views.iter().enumerate() {
+        let buffer = buffers.get(num(v, "buffer") as usize).map_or(0, |b| num(b, "byteLength"));
+        let end = num(v, "byteOffset").checked_add(num(v, "byteLength"));
+        if end.is_none_or(|e| e > buffer) {
+            return Err(format!("bufferViews[{i}] reaches past the end of its buffer ({buffer} bytes)"));
+        }
+    }
+    for (i, a) in accessors.iter().enumerate() {
+        let Some(view) = a.get("bufferView").and_then(Value::as_u64).and_then(|v| views.get(v as usize))
+        else {
+            continue;
+        };
+        let components = match a.get("type").and_then(Value::as_str) {
+            Some("SCALAR") => 1,
+            Some("VEC2") => 2,
+            Some("VEC3") => 3,
+            Some("VEC4" | "MAT2") => 4,
+            Some("MAT3") => 9,
+            Some("MAT4") => 16,
+            _ => return Err(format!("accessors[{i}].type is not a glTF accessor type")),
+        };
+        let size = match num(a, "componentType") {
+            5120 | 5121 => 1,
+            5122 | 5123 => 2,
+            5125 | 5126 => 4,
+            _ => return Err(format!("accessors[{i}].componentType is not a glTF component type")),
+        };
+        let element = components * size;
+        let stride = view.get("byteStride").and_then(Value::as_u64).unwrap_or(element).max(element);
+        let count = num(a, "count");
+        let needed = if count == 0 {
+            Some(0)
+        } else {
+            (count - 1)
+                .checked_mul(stride)
+                .and_then(|b| b.checked_add(element))
+                .and_then(|b| b.checked_add(num(a, "byteOffset")))
+        };
+        if needed.is_none_or(|n| n > num(view, "byteLength")) {
+            return Err(format!("accessors[{i}] ({count} elements) reaches past the end of its buffer view"));
+        }
+    }
     for (i, a) in each("accessors").iter().enumerate() {
         check(
             &format!("accessors[{i}].bufferView"),
@@ -136,6 +235,16 @@ pub fn check_references(doc: &Value) -> Result<(), String> {
     }
     for (i, img) in each("images").iter().enumerate() {
         check(&format!("images[{i}].bufferView"), img.get("bufferView"), "buffer views", len("bufferViews"))?;
+        // glTF 2.0 §5.17: an image has a `uri` or a `bufferView`, and a `bufferView` needs
+        // a `mimeType` (the gltf crate unwraps both; found by fuzzing).
+        match (img.get("uri"), img.get("bufferView")) {
+            (None, None) => return Err(format!("images[{i}] has neither a uri nor a bufferView")),
+            (Some(_), Some(_)) => return Err(format!("images[{i}] has both a uri and a bufferView")),
+            (None, Some(_)) if img.get("mimeType").is_none() => {
+                return Err(format!("images[{i}] has a bufferView but no mimeType"));
+            }
+            _ => {}
+        }
     }
     for (i, s) in each("skins").iter().enumerate() {
         for (k, j) in list(s, "joints").iter().enumerate() {
@@ -216,5 +325,21 @@ mod tests {
                 .unwrap();
         assert!(check_references(&doc).is_err());
         assert!(document_json(b"glTF\x02\0\0\0\xff\xff\0\0").is_err());
+        // Float indices (found by fuzzing: the gltf crate reaches `unreachable!`).
+        let doc: Value = serde_json::from_str(
+            r#"{"meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":0}]}],"accessors":[{"bufferView":0,"componentType":5126,"count":1,"type":"VEC3"}],"bufferViews":[{"buffer":0,"byteLength":12}],"buffers":[{"byteLength":12}]}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            check_references(&doc).unwrap_err(),
+            "meshes[0].primitives[0].indices (accessor 0) must be unsigned integer SCALAR"
+        );
+        let doc: Value = serde_json::from_str(r#"{"accessors":[{"bufferView":0,"componentType":5126,"count":2,"type":"VEC3"}],"bufferViews":[{"buffer":0,"byteLength":12}],"buffers":[{"byteLength":12}]}"#).unwrap();
+        assert!(check_references(&doc).unwrap_err().contains("reaches past the end of its buffer view"));
+        // An image in a buffer view without its MIME type (found by fuzzing: the crate unwraps it).
+        let doc: Value = serde_json::from_str(r#"{"images":[{"bufferView":0}],"bufferViews":[{"buffer":0,"byteLength":4}],"buffers":[{"byteLength":4}]}"#).unwrap();
+        assert_eq!(check_references(&doc).unwrap_err(), "images[0] has a bufferView but no mimeType");
+        let doc: Value = serde_json::from_str(r#"{"images":[{}]}"#).unwrap();
+        assert_eq!(check_references(&doc).unwrap_err(), "images[0] has neither a uri nor a bufferView");
     }
 }

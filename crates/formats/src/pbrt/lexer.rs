@@ -77,18 +77,19 @@ pub fn tokenize(path: &Path, text: &str) -> Result<Vec<Token>, FormatError> {
                             ));
                         }
                         b'\\' => {
-                            let Some(&e) = bytes.get(i + 1) else {
+                            let Some(e) = text.get(i + 1..).and_then(|t| t.chars().next()) else {
                                 return Err(err(start, "unterminated string (expected a closing \")".into()));
                             };
                             s.push(match e {
-                                b'n' => '\n',
-                                b't' => '\t',
-                                b'b' => '\u{8}',
-                                b'f' => '\u{c}',
-                                b'r' => '\r',
-                                other => other as char,
+                                'n' => '\n',
+                                't' => '\t',
+                                'b' => '\u{8}',
+                                'f' => '\u{c}',
+                                'r' => '\r',
+                                other => other,
                             });
-                            i += 2;
+                            // The escaped character may be several bytes long (found by fuzzing).
+                            i += 1 + e.len_utf8();
                         }
                         _ => {
                             // Copy one UTF-8 character.
@@ -150,6 +151,8 @@ mod tests {
         );
         assert_eq!(toks("\"a\\\"b\\n\""), vec![Tok::Str("a\"b\n".into())]);
         assert_eq!(toks("-1 +2 .5"), vec![Tok::Num(-1.0), Tok::Num(2.0), Tok::Num(0.5)]);
+        // An escaped multi-byte character (found by fuzzing: it split a character).
+        assert_eq!(toks("\"a\\é\""), vec![Tok::Str("aé".into())]);
     }
 
     #[test]

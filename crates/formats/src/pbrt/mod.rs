@@ -1121,6 +1121,10 @@ fn as_parallelogram(mesh: &Mesh) -> Option<(Vec3, Vec3, Vec3)> {
     // Find a corner whose two neighbours span the other vertices: p0 + u + v = p3.
     for &p0 in &verts {
         let others: Vec<Vec3> = verts.iter().copied().filter(|&q| q != p0).collect();
+        // Sorting by total order keeps 0 and -0 apart, `!=` does not (found by fuzzing).
+        if others.len() != 3 {
+            return None;
+        }
         for (i, j, k) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
             let (u, v) = (others[i] - p0, others[j] - p0);
             let scale = u.length().max(v.length());
@@ -1130,4 +1134,26 @@ fn as_parallelogram(mesh: &Mesh) -> Option<(Vec3, Vec3, Vec3)> {
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_area_light_with_zero_and_negative_zero_corners_is_no_parallelogram() {
+        // Found by fuzzing: 0 and -0 sort apart but compare equal, which left the
+        // parallelogram search two corners short.
+        let text = "WorldBegin\nAttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 1 1]\n\
+                    Shape \"trianglemesh\" \"point3 P\" [0 0 0 -0 0 0 1 0 0 1 1 0] \"integer indices\" [0 1 2 0 2 3]\n\
+                    AttributeEnd\n";
+        let loaded = parse_pbrt(text, Path::new("t.pbrt")).unwrap();
+        assert!(loaded.builder.build().is_ok());
+        let mesh = Mesh {
+            positions: vec![Vec3::ZERO, Vec3::new(-0.0, 0.0, 0.0), Vec3::X, Vec3::new(1.0, 1.0, 0.0)],
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+            ..Mesh::default()
+        };
+        assert_eq!(as_parallelogram(&mesh), None);
+    }
 }
