@@ -49,7 +49,9 @@ impl Triangle4 {
     #[must_use]
     pub fn triangle(&self, i: usize) -> [Vec3; 3] {
         let v = &self.v;
-        [0, 1, 2].map(|k| Vec3::new(v[k][0][i], v[k][1][i], v[k][2][i]))
+        // `to_array` then an index: indexing a `Vec4` by a run-time lane is a `match`, which
+        // compiles to a jump table whose indirect branch mispredicts on every other call.
+        [0, 1, 2].map(|k| Vec3::new(v[k][0].to_array()[i], v[k][1].to_array()[i], v[k][2].to_array()[i]))
     }
 }
 
@@ -108,15 +110,18 @@ impl WatertightRay {
         let any_zero = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask() & lanes;
         if any_zero != 0 {
             // The f64 re-evaluation of the scalar test, lane by lane.
+            let [ax, ay, bx, by, cx, cy] = [ax, ay, bx, by, cx, cy].map(|x| x.to_array());
+            let (mut uu, mut vv, mut ww) = (u.to_array(), v.to_array(), w.to_array());
             for i in 0..4 {
                 if any_zero & (1 << i) != 0 {
                     let (ax, ay, bx, by, cx, cy) =
                         (ax[i] as f64, ay[i] as f64, bx[i] as f64, by[i] as f64, cx[i] as f64, cy[i] as f64);
-                    u[i] = (cx * by - cy * bx) as f32;
-                    v[i] = (ax * cy - ay * cx) as f32;
-                    w[i] = (bx * ay - by * ax) as f32;
+                    uu[i] = (cx * by - cy * bx) as f32;
+                    vv[i] = (ax * cy - ay * cx) as f32;
+                    ww[i] = (bx * ay - by * ax) as f32;
                 }
             }
+            (u, v, w) = (Vec4::from_array(uu), Vec4::from_array(vv), Vec4::from_array(ww));
         }
         let neg = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
         let pos = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
@@ -136,6 +141,12 @@ impl WatertightRay {
         let bu = v * inv_det;
         let bv = w * inv_det;
         let mut hits = [TriangleHit { t: 0.0, u: 0.0, v: 0.0 }; 4];
+        if mask == 0 {
+            return (0, hits);
+        }
+        // Lanes as arrays: indexing a `Vec4` by a run-time lane is a jump table.
+        let [ax, ay, az, bx, by, bz, cx, cy, cz] = [ax, ay, az, bx, by, bz, cx, cy, cz].map(|x| x.to_array());
+        let [u, v, w, inv_det, t, bu, bv] = [u, v, w, inv_det, t, bu, bv].map(|x| x.to_array());
         let mut m = mask;
         while m != 0 {
             let i = m.trailing_zeros() as usize;

@@ -349,6 +349,10 @@ pub(super) fn walk<C: Counter, L: Leaves<C>>(
             c.node();
             let node = &nodes[current.child as usize];
             let (t_near, mask) = ray.hit(node, v.t_max());
+            // An array, not a `Vec4`: indexing a `Vec4` by a run-time lane is a `match`
+            // compiled to a jump table, an indirect branch that mispredicted on more than
+            // half of the calls (callgrind --branch-sim, incoherent rays).
+            let t_near = t_near.to_array();
             if mask != 0 {
                 let entry =
                     |slot: usize| Entry { child: node.child[slot], count: node.count[slot], t: t_near[slot] };
