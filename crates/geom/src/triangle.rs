@@ -45,7 +45,8 @@ pub struct TriangleHit {
 }
 
 /// Whether the triangle has zero area in `f32` (coincident or collinear vertices) or a
-/// non-finite vertex. Both tests call this only on the hit path, where it is cheap.
+/// non-finite vertex. The scalar tests call this only on the hit path, where it is cheap;
+/// the 4-lane test decides it once per lane when it packs the triangles.
 #[inline]
 #[must_use]
 pub fn is_degenerate(p0: Vec3, p1: Vec3, p2: Vec3) -> bool {

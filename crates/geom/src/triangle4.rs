@@ -4,8 +4,9 @@
 //! Lane for lane it performs the same `f32` operations in the same order as
 //! [`WatertightRay::intersect`](crate::triangle::WatertightRay::intersect), so it returns
 //! bit-identical hits; the rare steps that need more than 4-lane arithmetic (the `f64`
-//! re-evaluation of an edge function that came out exactly zero, the t error bound, the
-//! degeneracy check) run per lane in scalar code on the lanes that need them.
+//! re-evaluation of an edge function that came out exactly zero, the t error bound) run
+//! per lane in scalar code on the lanes that need them, and degenerate triangles are
+//! found once, when the four are packed.
 
 use crate::ray::Ray;
 use crate::triangle::{TriangleHit, WatertightRay, is_degenerate, t_error_bound};
@@ -19,6 +20,9 @@ pub struct Triangle4 {
     /// `v[k][axis]` holds coordinate `axis` of vertex k of the four triangles.
     v: [[Vec4; 3]; 3],
     count: u32,
+    /// The lanes that can be hit: below `count` and not degenerate (`is_degenerate`,
+    /// decided once here instead of on every hit).
+    live: u32,
 }
 
 impl Triangle4 {
@@ -36,7 +40,12 @@ impl Triangle4 {
                 *va = Vec4::new(lane(0)[k][axis], lane(1)[k][axis], lane(2)[k][axis], lane(3)[k][axis]);
             }
         }
-        Self { v, count: tris.len() as u32 }
+        let live = tris
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| !is_degenerate(t[0], t[1], t[2]))
+            .fold(0, |m, (i, _)| m | 1 << i);
+        Self { v, count: tris.len() as u32, live }
     }
 
     /// The triangles packed.
@@ -106,7 +115,7 @@ impl WatertightRay {
         let mut v = ax * cy - ay * cx;
         let mut w = bx * ay - by * ax;
         let zero = Vec4::ZERO;
-        let lanes = (1u32 << tris.count) - 1;
+        let lanes = tris.live;
         let any_zero = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask() & lanes;
         if any_zero != 0 {
             // The f64 re-evaluation of the scalar test, lane by lane.
@@ -159,8 +168,7 @@ impl WatertightRay {
                 [u[i], v[i], w[i]],
                 inv_det[i],
             );
-            let [p0, p1, p2] = tris.triangle(i);
-            if t[i] > delta_t && !is_degenerate(p0, p1, p2) {
+            if t[i] > delta_t {
                 hits[i] = TriangleHit { t: t[i], u: bu[i], v: bv[i] };
             } else {
                 mask &= !(1 << i);
