@@ -85,25 +85,34 @@ fn io(path: &Path, e: std::io::Error) -> FormatError {
     FormatError::io(path, &e)
 }
 
+/// Writes `values`, in row-major order, as an array of shape `shape`.
+fn write_array<T: npyz::AutoSerialize>(
+    path: &Path,
+    shape: &[u64],
+    values: impl IntoIterator<Item = T>,
+) -> Result<(), FormatError> {
+    let file = BufWriter::new(std::fs::File::create(path).map_err(|e| io(path, e))?);
+    let mut w = npyz::WriteOptions::new()
+        .default_dtype()
+        .shape(shape)
+        .writer(file)
+        .begin_nd()
+        .map_err(|e| io(path, e))?;
+    for v in values {
+        w.push(&v).map_err(|e| io(path, e))?;
+    }
+    w.finish().map_err(|e| io(path, e))
+}
+
 /// Writes rays as a (N, 8) float32 array.
 ///
 /// # Errors
 /// The file cannot be written.
 pub fn write_rays(path: &Path, rays: &[Ray]) -> Result<(), FormatError> {
-    let file = BufWriter::new(std::fs::File::create(path).map_err(|e| io(path, e))?);
-    let mut w = npyz::WriteOptions::new()
-        .default_dtype()
-        .shape(&[rays.len() as u64, 8])
-        .writer(file)
-        .begin_nd()
-        .map_err(|e| io(path, e))?;
-    for r in rays {
-        let row = [r.origin.x, r.origin.y, r.origin.z, r.t_min, r.dir.x, r.dir.y, r.dir.z, r.t_max];
-        for v in &row {
-            w.push(v).map_err(|e| io(path, e))?;
-        }
-    }
-    w.finish().map_err(|e| io(path, e))
+    let rows = rays
+        .iter()
+        .flat_map(|r| [r.origin.x, r.origin.y, r.origin.z, r.t_min, r.dir.x, r.dir.y, r.dir.z, r.t_max]);
+    write_array(path, &[rays.len() as u64, 8], rows)
 }
 
 /// Writes triangles as a (T, 3, 3) float32 array: per triangle, its three vertices.
@@ -111,21 +120,8 @@ pub fn write_rays(path: &Path, rays: &[Ray]) -> Result<(), FormatError> {
 /// # Errors
 /// The file cannot be written.
 pub fn write_triangles(path: &Path, triangles: &[[Vec3; 3]]) -> Result<(), FormatError> {
-    let file = BufWriter::new(std::fs::File::create(path).map_err(|e| io(path, e))?);
-    let mut w = npyz::WriteOptions::new()
-        .default_dtype()
-        .shape(&[triangles.len() as u64, 3, 3])
-        .writer(file)
-        .begin_nd()
-        .map_err(|e| io(path, e))?;
-    for t in triangles {
-        for v in t {
-            for c in v.to_array() {
-                w.push(&c).map_err(|e| io(path, e))?;
-            }
-        }
-    }
-    w.finish().map_err(|e| io(path, e))
+    let coords = triangles.iter().flatten().flat_map(|v| v.to_array());
+    write_array(path, &[triangles.len() as u64, 3, 3], coords)
 }
 
 /// Writes hits as a (N, 4) float64 array of `t u v prim`.
@@ -133,19 +129,7 @@ pub fn write_triangles(path: &Path, triangles: &[[Vec3; 3]]) -> Result<(), Forma
 /// # Errors
 /// The file cannot be written.
 pub fn write_hits(path: &Path, hits: &[[f64; 4]]) -> Result<(), FormatError> {
-    let file = BufWriter::new(std::fs::File::create(path).map_err(|e| io(path, e))?);
-    let mut w = npyz::WriteOptions::new()
-        .default_dtype()
-        .shape(&[hits.len() as u64, 4])
-        .writer(file)
-        .begin_nd()
-        .map_err(|e| io(path, e))?;
-    for h in hits {
-        for v in h {
-            w.push(v).map_err(|e| io(path, e))?;
-        }
-    }
-    w.finish().map_err(|e| io(path, e))
+    write_array(path, &[hits.len() as u64, 4], hits.iter().flatten().copied())
 }
 
 /// Writes occlusion answers as a (N,) uint8 array.
@@ -153,17 +137,7 @@ pub fn write_hits(path: &Path, hits: &[[f64; 4]]) -> Result<(), FormatError> {
 /// # Errors
 /// The file cannot be written.
 pub fn write_occluded(path: &Path, occluded: &[u8]) -> Result<(), FormatError> {
-    let file = BufWriter::new(std::fs::File::create(path).map_err(|e| io(path, e))?);
-    let mut w = npyz::WriteOptions::new()
-        .default_dtype()
-        .shape(&[occluded.len() as u64])
-        .writer(file)
-        .begin_nd()
-        .map_err(|e| io(path, e))?;
-    for v in occluded {
-        w.push(v).map_err(|e| io(path, e))?;
-    }
-    w.finish().map_err(|e| io(path, e))
+    write_array(path, &[occluded.len() as u64], occluded.iter().copied())
 }
 
 /// Reads an array of any shape whose elements are `T`, after checking the file holds as
