@@ -9,27 +9,11 @@ use std::sync::Arc;
 use whitted_accel::{AccelKind, BuildParams, PrimitiveSet, TraversalCounters, build};
 use whitted_geom::{Ray, Vec3};
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 fn teapot() -> PrimitiveSet {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/meshes/teapot.obj");
-    let text = std::fs::read_to_string(path).unwrap();
-    let (mut v, mut f) = (Vec::new(), Vec::new());
-    for line in text.lines() {
-        let mut it = line.split_whitespace();
-        match it.next() {
-            Some("v") => {
-                let c: Vec<f32> = it.take(3).map(|s| s.parse().unwrap()).collect();
-                v.push(Vec3::new(c[0], c[1], c[2]));
-            }
-            Some("f") => {
-                let i: Vec<u32> =
-                    it.map(|s| s.split('/').next().unwrap().parse::<u32>().unwrap() - 1).collect();
-                for k in 1..i.len() - 1 {
-                    f.push([i[0], i[k], i[k + 1]]);
-                }
-            }
-            _ => {}
-        }
-    }
+    let (v, f) = common::read_obj("teapot.obj");
     let mut p = PrimitiveSet::default();
     p.add_mesh(&v, &f).unwrap();
     p

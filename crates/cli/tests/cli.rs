@@ -1,46 +1,16 @@
 //! The `whitted` binary: exit codes, messages for bad input, and render outputs.
 #![allow(clippy::unwrap_used, reason = "a test fails by panicking")]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn whitted(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_whitted")).args(args).current_dir(cwd).output().expect("the binary runs")
-}
+use common::{corpus, repo, stderr, temp_dir, whitted};
+use std::path::Path;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn corpus() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/malformed")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("whitted-cli-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Runs `render FILE` on a malformed input and checks: exit code 1, one line on stderr
-/// starting with `error: `, no panic, and every expected fragment present.
+/// Runs `render FILE` on a malformed input of the corpus and checks what
+/// `common::check_rejected` does, and that stderr is that one line.
 fn check_rejected(file: &str, expected: &[&str]) {
-    let out_dir = temp_dir("rejected");
-    let path = corpus().join(file);
-    let o = whitted(&["render", path.to_str().unwrap(), "-o", "x.png", "--quiet"], &out_dir);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(1), "{file}: exit code {:?}, stderr {err:?}", o.status.code());
-    assert!(err.starts_with("error: "), "{file}: {err:?}");
+    let err = common::check_rejected(&corpus().join(file), &[], expected);
     assert_eq!(err.trim_end().lines().count(), 1, "{file}: one line expected, got {err:?}");
-    assert!(!err.contains("panicked") && !err.contains("internal error"), "{file}: {err:?}");
-    for e in expected {
-        assert!(err.contains(e), "{file}: {err:?} should contain {e:?}");
-    }
-    assert!(!out_dir.join("x.png").exists(), "{file}: no image is written for bad input");
 }
 
 #[test]

@@ -11,15 +11,14 @@
 //! then look at the new images before committing them.
 #![allow(clippy::unwrap_used, reason = "a test fails by panicking")]
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::repo;
+use std::path::Path;
 use whitted_accel::{AccelKind, BuildParams, build};
 use whitted_formats::image_io::{read_png_rgb8, srgb8_bytes};
 use whitted_formats::{load_input, write_image};
 use whitted_render::{Film, RenderOptions, render};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// Renders `scene` at `width` pixels wide (the height keeps the scene's aspect ratio) with
 /// `spp` samples on a pool of `threads`, with the scene's own structure or `accel`.

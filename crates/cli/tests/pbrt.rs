@@ -3,37 +3,28 @@
 //! input exits 1 with a located message.
 #![allow(clippy::unwrap_used, reason = "a test fails by panicking")]
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("whitted-pbrt-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use common::{repo, stderr, temp_dir, whitted};
+use std::path::Path;
 
 /// The primitive id seen through each pixel centre of `scene` at `w`×`h` (−1 on a miss).
 fn prim_ids(scene: &Path, w: u32, h: u32, out_dir: &Path) -> Vec<f32> {
     let out = out_dir.join("prim.pfm");
-    let o = Command::new(env!("CARGO_BIN_EXE_whitted"))
-        .args([
-            "render",
-            scene.to_str().unwrap(),
-            "--aov",
-            "prim",
-            "--size",
-            &format!("{w}x{h}"),
-            "--quiet",
-            "-o",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let size = format!("{w}x{h}");
+    let args = [
+        "render",
+        scene.to_str().unwrap(),
+        "--aov",
+        "prim",
+        "--size",
+        &size,
+        "--quiet",
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    let o = whitted(&args, out_dir);
+    assert!(o.status.success(), "{}", stderr(&o));
     let (pw, ph, px) = whitted_formats::image_io::read_pfm(&out).unwrap();
     assert_eq!((pw, ph), (w, h));
     px.iter().map(|p| p.x).collect()
@@ -145,23 +136,9 @@ fn veach_mis_has_the_reference_framing() {
     );
 }
 
-/// Runs `render FILE` on a malformed input: exit code 1, one `error: …` line, no panic,
-/// and the expected fragments.
+/// Runs `render FILE` at 8×8 on a malformed input (see `common::check_rejected`).
 fn check_rejected(file: &Path, expected: &[&str]) {
-    let dir = temp_dir("rejected");
-    let o = Command::new(env!("CARGO_BIN_EXE_whitted"))
-        .args(["render", file.to_str().unwrap(), "-o", "x.png", "--quiet", "--size", "8x8"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    let name = file.file_name().unwrap().to_string_lossy();
-    assert_eq!(o.status.code(), Some(1), "{name}: {err}");
-    let last = err.trim_end().lines().last().unwrap_or("");
-    assert!(last.starts_with("error: ") && !err.contains("panicked"), "{name}: {err}");
-    for e in expected {
-        assert!(last.contains(e), "{name}: {last:?} should contain {e:?}");
-    }
+    common::check_rejected(file, &["--size", "8x8"], expected);
 }
 
 #[test]
@@ -251,12 +228,8 @@ fn unsupported_statements_warn_once_with_their_place() {
          Shape \"curve\" \"point3 P\" [0 0 0 1 1 1 2 2 2 3 3 3]\nLightSource \"point\" \"rgb I\" [1 1 1] \"float brightness\" 2\n",
     )
     .unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_whitted"))
-        .args(["render", "s.pbrt", "-o", "x.png", "--quiet"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
+    let o = whitted(&["render", "s.pbrt", "-o", "x.png", "--quiet"], &dir);
+    let err = stderr(&o);
     assert!(o.status.success(), "{err}");
     for w in [
         "s.pbrt:2:1: Camera \"realistic\" is not supported",

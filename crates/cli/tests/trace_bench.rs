@@ -2,31 +2,14 @@
 //! and `whitted bench` at a tiny size.
 #![allow(clippy::unwrap_used, reason = "a test fails by panicking")]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use common::{repo, stderr, temp_dir, whitted};
 use std::sync::Arc;
 use whitted_accel::{Accel, BruteForce, PrimitiveSet};
 use whitted_formats::{npy, read_mesh_geometry};
 use whitted_geom::{Ray, Vec3};
 use whitted_render::sampling::Rng;
-
-fn whitted(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_whitted")).args(args).current_dir(cwd).output().expect("the binary runs")
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("whitted-trace-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// Rays at the teapot from all around, some cut short, some axis-aligned.
 fn rays(n: usize) -> Vec<Ray> {
