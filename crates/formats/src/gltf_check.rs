@@ -85,6 +85,129 @@ pub fn check_references(doc: &Value) -> Result<(), String> {
             }
         }
     }
+    for (i, a) in each("accessors").iter().enumerate() {
+        check(
+            &format!("accessors[{i}].bufferView"),
+            a.get("bufferView"),
+            "buffer views",
+            len("bufferViews"),
+        )?;
+        check(
+            &format!("accessors[{i}].sparse.indices.bufferView"),
+            a.pointer("/sparse/indices/bufferView"),
+            "buffer views",
+            len("bufferViews"),
+        )?;
+        check(
+            &format!("accessors[{i}].sparse.values.bufferView"),
+            a.pointer("/sparse/values/bufferView"),
+            "buffer views",
+            len("bufferViews"),
+        )?;
+    }
+    for (i, v) in each("bufferViews").iter().enumerate() {
+        check(
+            &format!("bufferViews[{i}].buffer"),
+            v.get("buffer").or(Some(&Value::Null)),
+            "buffers",
+            len("buffers"),
+        )?;
+    }
+    for (i, m) in each("materials").iter().enumerate() {
+        for slot in [
+            "/pbrMetallicRoughness/baseColorTexture",
+            "/pbrMetallicRoughness/metallicRoughnessTexture",
+            "/normalTexture",
+            "/occlusionTexture",
+            "/emissiveTexture",
+            "/extensions/KHR_materials_transmission/transmissionTexture",
+        ] {
+            check(
+                &format!("materials[{i}]{} index", slot.replace('/', ".")),
+                m.pointer(&format!("{slot}/index")),
+                "textures",
+                len("textures"),
+            )?;
+        }
+    }
+    for (i, t) in each("textures").iter().enumerate() {
+        check(&format!("textures[{i}].source"), t.get("source"), "images", len("images"))?;
+        check(&format!("textures[{i}].sampler"), t.get("sampler"), "samplers", len("samplers"))?;
+    }
+    for (i, img) in each("images").iter().enumerate() {
+        check(&format!("images[{i}].bufferView"), img.get("bufferView"), "buffer views", len("bufferViews"))?;
+    }
+    for (i, s) in each("skins").iter().enumerate() {
+        for (k, j) in list(s, "joints").iter().enumerate() {
+            check(&format!("skins[{i}].joints[{k}]"), Some(j), "nodes", len("nodes"))?;
+        }
+        check(&format!("skins[{i}].skeleton"), s.get("skeleton"), "nodes", len("nodes"))?;
+        check(
+            &format!("skins[{i}].inverseBindMatrices"),
+            s.get("inverseBindMatrices"),
+            "accessors",
+            len("accessors"),
+        )?;
+    }
+    for (i, anim) in each("animations").iter().enumerate() {
+        let samplers = list(anim, "samplers");
+        for (k, c) in list(anim, "channels").iter().enumerate() {
+            check(
+                &format!("animations[{i}].channels[{k}].sampler"),
+                c.get("sampler").or(Some(&Value::Null)),
+                "samplers",
+                samplers.len(),
+            )?;
+            check(
+                &format!("animations[{i}].channels[{k}].target.node"),
+                c.pointer("/target/node"),
+                "nodes",
+                len("nodes"),
+            )?;
+        }
+        for (k, s) in samplers.iter().enumerate() {
+            check(
+                &format!("animations[{i}].samplers[{k}].input"),
+                s.get("input").or(Some(&Value::Null)),
+                "accessors",
+                len("accessors"),
+            )?;
+            check(
+                &format!("animations[{i}].samplers[{k}].output"),
+                s.get("output").or(Some(&Value::Null)),
+                "accessors",
+                len("accessors"),
+            )?;
+        }
+    }
+    for (i, l) in doc
+        .pointer("/extensions/KHR_lights_punctual/lights")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        let ty = l.get("type").and_then(Value::as_str);
+        match ty {
+            Some("point" | "directional") => {}
+            Some("spot") if l.get("spot").is_some_and(Value::is_object) => {}
+            Some("spot") => return Err(format!("lights[{i}] is a spot light without \"spot\"")),
+            _ => return Err(format!("lights[{i}].type must be \"point\", \"directional\" or \"spot\"")),
+        }
+    }
+    Ok(())
+}
+
+/// What the `gltf` crate assumes of a document whose references are in range
+/// ([`check_references`] first): the accessor types a primitive uses, the byte ranges of
+/// accessors and buffer views, and each image's source.
+///
+/// # Errors
+/// The first violation, e.g. `meshes[0].primitives[0].indices (accessor 1) must be
+/// unsigned integer SCALAR`.
+pub fn check_layout(doc: &Value) -> Result<(), String> {
+    let each = |key: &str| doc.get(key).and_then(Value::as_array).cloned().unwrap_or_default();
+    let list = |v: &Value, key: &str| v.get(key).and_then(Value::as_array).cloned().unwrap_or_default();
     // What the `gltf` crate's readers assume of the accessors a primitive uses (it reaches
     // `unreachable!` otherwise): indices are unsigned integer scalars, positions and normals
     // float 3-vectors, texture coordinates 2-vectors of float or normalised u8/u16; and
@@ -184,57 +307,7 @@ pub fn check_references(doc: &Value) -> Result<(), String> {
             return Err(format!("accessors[{i}] ({count} elements) reaches past the end of its buffer view"));
         }
     }
-    for (i, a) in each("accessors").iter().enumerate() {
-        check(
-            &format!("accessors[{i}].bufferView"),
-            a.get("bufferView"),
-            "buffer views",
-            len("bufferViews"),
-        )?;
-        check(
-            &format!("accessors[{i}].sparse.indices.bufferView"),
-            a.pointer("/sparse/indices/bufferView"),
-            "buffer views",
-            len("bufferViews"),
-        )?;
-        check(
-            &format!("accessors[{i}].sparse.values.bufferView"),
-            a.pointer("/sparse/values/bufferView"),
-            "buffer views",
-            len("bufferViews"),
-        )?;
-    }
-    for (i, v) in each("bufferViews").iter().enumerate() {
-        check(
-            &format!("bufferViews[{i}].buffer"),
-            v.get("buffer").or(Some(&Value::Null)),
-            "buffers",
-            len("buffers"),
-        )?;
-    }
-    for (i, m) in each("materials").iter().enumerate() {
-        for slot in [
-            "/pbrMetallicRoughness/baseColorTexture",
-            "/pbrMetallicRoughness/metallicRoughnessTexture",
-            "/normalTexture",
-            "/occlusionTexture",
-            "/emissiveTexture",
-            "/extensions/KHR_materials_transmission/transmissionTexture",
-        ] {
-            check(
-                &format!("materials[{i}]{} index", slot.replace('/', ".")),
-                m.pointer(&format!("{slot}/index")),
-                "textures",
-                len("textures"),
-            )?;
-        }
-    }
-    for (i, t) in each("textures").iter().enumerate() {
-        check(&format!("textures[{i}].source"), t.get("source"), "images", len("images"))?;
-        check(&format!("textures[{i}].sampler"), t.get("sampler"), "samplers", len("samplers"))?;
-    }
     for (i, img) in each("images").iter().enumerate() {
-        check(&format!("images[{i}].bufferView"), img.get("bufferView"), "buffer views", len("bufferViews"))?;
         // glTF 2.0 §5.17: an image has a `uri` or a `bufferView`, and a `bufferView` needs
         // a `mimeType` (the gltf crate unwraps both; found by fuzzing).
         match (img.get("uri"), img.get("bufferView")) {
@@ -244,64 +317,6 @@ pub fn check_references(doc: &Value) -> Result<(), String> {
                 return Err(format!("images[{i}] has a bufferView but no mimeType"));
             }
             _ => {}
-        }
-    }
-    for (i, s) in each("skins").iter().enumerate() {
-        for (k, j) in list(s, "joints").iter().enumerate() {
-            check(&format!("skins[{i}].joints[{k}]"), Some(j), "nodes", len("nodes"))?;
-        }
-        check(&format!("skins[{i}].skeleton"), s.get("skeleton"), "nodes", len("nodes"))?;
-        check(
-            &format!("skins[{i}].inverseBindMatrices"),
-            s.get("inverseBindMatrices"),
-            "accessors",
-            len("accessors"),
-        )?;
-    }
-    for (i, anim) in each("animations").iter().enumerate() {
-        let samplers = list(anim, "samplers");
-        for (k, c) in list(anim, "channels").iter().enumerate() {
-            check(
-                &format!("animations[{i}].channels[{k}].sampler"),
-                c.get("sampler").or(Some(&Value::Null)),
-                "samplers",
-                samplers.len(),
-            )?;
-            check(
-                &format!("animations[{i}].channels[{k}].target.node"),
-                c.pointer("/target/node"),
-                "nodes",
-                len("nodes"),
-            )?;
-        }
-        for (k, s) in samplers.iter().enumerate() {
-            check(
-                &format!("animations[{i}].samplers[{k}].input"),
-                s.get("input").or(Some(&Value::Null)),
-                "accessors",
-                len("accessors"),
-            )?;
-            check(
-                &format!("animations[{i}].samplers[{k}].output"),
-                s.get("output").or(Some(&Value::Null)),
-                "accessors",
-                len("accessors"),
-            )?;
-        }
-    }
-    for (i, l) in doc
-        .pointer("/extensions/KHR_lights_punctual/lights")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .enumerate()
-    {
-        let ty = l.get("type").and_then(Value::as_str);
-        match ty {
-            Some("point" | "directional") => {}
-            Some("spot") if l.get("spot").is_some_and(Value::is_object) => {}
-            Some("spot") => return Err(format!("lights[{i}] is a spot light without \"spot\"")),
-            _ => return Err(format!("lights[{i}].type must be \"point\", \"directional\" or \"spot\"")),
         }
     }
     Ok(())
@@ -331,15 +346,15 @@ mod tests {
         )
         .unwrap();
         assert_eq!(
-            check_references(&doc).unwrap_err(),
+            check_layout(&doc).unwrap_err(),
             "meshes[0].primitives[0].indices (accessor 0) must be unsigned integer SCALAR"
         );
         let doc: Value = serde_json::from_str(r#"{"accessors":[{"bufferView":0,"componentType":5126,"count":2,"type":"VEC3"}],"bufferViews":[{"buffer":0,"byteLength":12}],"buffers":[{"byteLength":12}]}"#).unwrap();
-        assert!(check_references(&doc).unwrap_err().contains("reaches past the end of its buffer view"));
+        assert!(check_layout(&doc).unwrap_err().contains("reaches past the end of its buffer view"));
         // An image in a buffer view without its MIME type (found by fuzzing: the crate unwraps it).
         let doc: Value = serde_json::from_str(r#"{"images":[{"bufferView":0}],"bufferViews":[{"buffer":0,"byteLength":4}],"buffers":[{"byteLength":4}]}"#).unwrap();
-        assert_eq!(check_references(&doc).unwrap_err(), "images[0] has a bufferView but no mimeType");
+        assert_eq!(check_layout(&doc).unwrap_err(), "images[0] has a bufferView but no mimeType");
         let doc: Value = serde_json::from_str(r#"{"images":[{}]}"#).unwrap();
-        assert_eq!(check_references(&doc).unwrap_err(), "images[0] has neither a uri nor a bufferView");
+        assert_eq!(check_layout(&doc).unwrap_err(), "images[0] has neither a uri nor a bufferView");
     }
 }

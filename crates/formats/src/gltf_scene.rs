@@ -42,6 +42,7 @@ pub fn parse_gltf(bytes: &[u8], path: &Path) -> Result<LoadedScene, FormatError>
     let json = crate::gltf_check::document_json(bytes)
         .map_err(|e| bad(path, format!("not a valid glTF 2.0 file: {e}")))?;
     crate::gltf_check::check_references(&json)
+        .and_then(|()| crate::gltf_check::check_layout(&json))
         .map_err(|e| bad(path, format!("not a valid glTF 2.0 file: {e}")))?;
     let version = json.pointer("/asset/version").and_then(serde_json::Value::as_str).unwrap_or("");
     if !version.starts_with("2.") {
