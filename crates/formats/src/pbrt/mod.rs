@@ -1107,9 +1107,7 @@ fn as_parallelogram(mesh: &Mesh) -> Option<(Vec3, Vec3, Vec3)> {
     let mut verts: Vec<Vec3> = mesh.indices.iter().flatten().map(|&i| mesh.positions[i as usize]).collect();
     verts.sort_by(|p, q| p.x.total_cmp(&q.x).then(p.y.total_cmp(&q.y)).then(p.z.total_cmp(&q.z)));
     verts.dedup();
-    if verts.len() != 4 {
-        return None;
-    }
+    let verts: [Vec3; 4] = verts.try_into().ok()?;
     // The front normal: the first triangle's winding, or its shading normals.
     let mut n = (b - a).cross(c - a);
     if !mesh.normals.is_empty() {
@@ -1119,12 +1117,10 @@ fn as_parallelogram(mesh: &Mesh) -> Option<(Vec3, Vec3, Vec3)> {
         }
     }
     // Find a corner whose two neighbours span the other vertices: p0 + u + v = p3.
-    for &p0 in &verts {
-        let others: Vec<Vec3> = verts.iter().copied().filter(|&q| q != p0).collect();
-        // Sorting by total order keeps 0 and -0 apart, `!=` does not (found by fuzzing).
-        if others.len() != 3 {
-            return None;
-        }
+    for (corner, &p0) in verts.iter().enumerate() {
+        // The others by position, not by value: 0 and -0 stay apart under the sort's total
+        // order but compare equal (found by fuzzing).
+        let others: Vec<Vec3> = (0..4).filter(|&k| k != corner).map(|k| verts[k]).collect();
         for (i, j, k) in [(0, 1, 2), (0, 2, 1), (1, 2, 0)] {
             let (u, v) = (others[i] - p0, others[j] - p0);
             let scale = u.length().max(v.length());
