@@ -75,7 +75,7 @@ mod stats;
 mod validate;
 
 pub use brute::BruteForce;
-pub use bvh::{Bvh, BvhLayout, BvhParams, BvhSplit};
+pub use bvh::{Bvh, BvhLayout, BvhParams, BvhSplit, Isa};
 pub use counters::{Counter, NoCounter, TraversalCounters};
 pub use grid::{Grid, GridParams};
 pub use kdtree::{KdParams, KdTree};
@@ -232,12 +232,26 @@ impl BuildParams {
                 self.bvh.layout = match value {
                     "binary" => BvhLayout::Binary,
                     "wide4" => BvhLayout::Wide4,
+                    "wide8" => BvhLayout::Wide8,
                     _ => {
                         return Err(ParamError(format!(
-                            "bvh.layout: expected binary or wide4, found \"{value}\""
+                            "bvh.layout: expected binary, wide4 or wide8, found \"{value}\""
                         )));
                     }
                 }
+            }
+            "bvh.isa" => {
+                let names = || Isa::ALL.map(Isa::name).join(", ");
+                let isa = Isa::ALL.into_iter().find(|i| i.name() == value).ok_or_else(|| {
+                    ParamError(format!("bvh.isa: expected one of {}, found \"{value}\"", names()))
+                })?;
+                if !isa.available() {
+                    let here = Isa::supported().into_iter().map(Isa::name).collect::<Vec<_>>().join(", ");
+                    return Err(ParamError(format!(
+                        "bvh.isa: this CPU cannot run {value} (it runs: {here})"
+                    )));
+                }
+                self.bvh.isa = isa;
             }
             "bvh.bins" => self.bvh.bins = int(2, bvh::MAX_BINS)?,
             "bvh.t_trav" => self.bvh.t_trav = float(0.0)?,

@@ -11,7 +11,7 @@ use common::{Rng, read_obj};
 use rayon::prelude::*;
 use std::sync::Arc;
 use whitted_accel::{
-    Accel, BruteForce, Bvh, BvhLayout, BvhParams, BvhSplit, Grid, GridParams, Hit, KdParams, KdTree,
+    Accel, BruteForce, Bvh, BvhLayout, BvhParams, BvhSplit, Grid, GridParams, Hit, Isa, KdParams, KdTree,
     Primitive, PrimitiveSet,
 };
 use whitted_geom::{Aabb, Ray, Sphere, Vec3};
@@ -27,6 +27,17 @@ fn structures(prims: &Arc<PrimitiveSet>) -> Vec<(String, Box<dyn Accel>)> {
     for split in [BvhSplit::Sah, BvhSplit::EqualCounts] {
         let p = BvhParams { split, layout: BvhLayout::Binary, ..BvhParams::default() };
         out.push((format!("bvh/binary-{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
+    }
+    let p = BvhParams { layout: BvhLayout::Wide4, ..BvhParams::default() };
+    out.push(("bvh/wide4".into(), Box::new(Bvh::new(prims.clone(), &p))));
+    // Every instruction set of the 8-wide walk this CPU runs, forced.
+    for isa in Isa::supported() {
+        let p = BvhParams { layout: BvhLayout::Wide8, isa, ..BvhParams::default() };
+        let bvh = Bvh::new(prims.clone(), &p);
+        assert_eq!(bvh.isa(), isa, "the walk asked for is the one used");
+        out.push((format!("bvh/wide8-{}", isa.name()), Box::new(bvh)));
+        let p = BvhParams { leaf_size: 8, ..p };
+        out.push((format!("bvh/wide8-{}-leaf8", isa.name()), Box::new(Bvh::new(prims.clone(), &p))));
     }
     out.push(("kdtree".into(), Box::new(KdTree::new(prims.clone(), &KdParams::default()))));
     let p = KdParams { t_isect: 5.0, leaf_size: 4, ..KdParams::default() };

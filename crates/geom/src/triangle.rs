@@ -125,6 +125,16 @@ impl WatertightRay {
         self.kz
     }
 
+    /// The axes (kx, ky, kz): the ray's dominant axis kz last, the others in cyclic
+    /// order, as `permute` orders a vertex's components.
+    #[inline(always)]
+    #[must_use]
+    pub fn axes(&self) -> [usize; 3] {
+        let kx = if self.kz == 2 { 0 } else { self.kz + 1 };
+        let ky = if kx == 2 { 0 } else { kx + 1 };
+        [kx, ky, self.kz]
+    }
+
     /// The ray origin.
     #[inline(always)]
     #[must_use]

@@ -3,13 +3,14 @@
 //!
 //! Lane for lane it performs the same `f32` operations in the same order as
 //! [`WatertightRay::intersect`](crate::triangle::WatertightRay::intersect), so it returns
-//! bit-identical hits; the rare steps that need more than 4-lane arithmetic (the `f64`
-//! re-evaluation of an edge function that came out exactly zero, the t error bound) run
-//! per lane in scalar code on the lanes that need them, and degenerate triangles are
-//! found once, when the four are packed.
+//! bit-identical hits, the t error bound included; the one rare step that needs more than
+//! 4-lane arithmetic (the `f64` re-evaluation of an edge function that came out exactly
+//! zero) runs per lane in scalar code on the lanes that need it, and degenerate triangles
+//! are found once, when the four are packed.
 
+use crate::float::gamma;
 use crate::ray::Ray;
-use crate::triangle::{TriangleHit, WatertightRay, is_degenerate, t_error_bound};
+use crate::triangle::{TriangleHit, WatertightRay, is_degenerate};
 use glam::{Vec3, Vec4};
 
 /// Four triangles in structure-of-arrays form: per vertex, the x, y and z of all four.
@@ -64,43 +65,25 @@ impl Triangle4 {
     }
 }
 
-/// The lanes' components with the ray's dominant axis last (see `triangle::permute`).
-#[inline(always)]
-fn permute<const KZ: usize>(v: &[Vec4; 3]) -> (Vec4, Vec4, Vec4) {
-    match KZ {
-        0 => (v[1], v[2], v[0]),
-        1 => (v[2], v[0], v[1]),
-        _ => (v[0], v[1], v[2]),
-    }
-}
-
 impl WatertightRay {
     /// The watertight test against the four triangles of `tris`: a bit mask of the lanes
     /// hit within [t_min, t_max] and, per lane, the hit (valid where the mask is set).
+    ///
+    /// The axis permutation is applied by indexing the vertex rows with the ray's axes
+    /// (kx, ky, kz) rather than by a `match` on kz: that branch changed with every ray and
+    /// mispredicted at about one leaf test in three (callgrind --branch-sim, incoherent
+    /// rays on the bunny).
     #[inline(always)]
     #[must_use]
     pub fn intersect4(&self, tris: &Triangle4, t_max: f32) -> (u32, [TriangleHit; 4]) {
-        match self.kz() {
-            0 => self.intersect4_k::<0>(tris, t_max),
-            1 => self.intersect4_k::<1>(tris, t_max),
-            _ => self.intersect4_k::<2>(tris, t_max),
-        }
-    }
-
-    #[inline(always)]
-    fn intersect4_k<const KZ: usize>(&self, tris: &Triangle4, t_max: f32) -> (u32, [TriangleHit; 4]) {
-        let o = self.origin();
-        let (o0, o1, o2) = match KZ {
-            0 => (o.y, o.z, o.x),
-            1 => (o.z, o.x, o.y),
-            _ => (o.x, o.y, o.z),
-        };
-        let (o0, o1, o2) = (Vec4::splat(o0), Vec4::splat(o1), Vec4::splat(o2));
+        let [kx, ky, kz] = self.axes();
+        let o = self.origin().to_array();
+        let (o0, o1, o2) = (Vec4::splat(o[kx]), Vec4::splat(o[ky]), Vec4::splat(o[kz]));
         let (sx, sy, sz) = self.shear();
         let (sx, sy, sz) = (Vec4::splat(sx), Vec4::splat(sy), Vec4::splat(sz));
         let rel = |k: usize| {
-            let (c0, c1, c2) = permute::<KZ>(&tris.v[k]);
-            (c0 - o0, c1 - o1, c2 - o2)
+            let v = &tris.v[k];
+            (v[kx] - o0, v[ky] - o1, v[kz] - o2)
         };
         let (a0, a1, a2) = rel(0);
         let (b0, b1, b2) = rel(1);
@@ -137,8 +120,9 @@ impl WatertightRay {
         let det = u + v + w;
         let finite = det.abs().cmplt(Vec4::INFINITY);
         let mut mask = !(neg & pos).bitmask() & (det.cmpne(zero) & finite).bitmask() & lanes;
+        let mut hits = [TriangleHit { t: 0.0, u: 0.0, v: 0.0 }; 4];
         if mask == 0 {
-            return (0, [TriangleHit { t: 0.0, u: 0.0, v: 0.0 }; 4]);
+            return (0, hits);
         }
         let az = sz * a2;
         let bz = sz * b2;
@@ -146,33 +130,28 @@ impl WatertightRay {
         let t_scaled = u * az + v * bz + w * cz;
         let inv_det = Vec4::ONE / det;
         let t = t_scaled * inv_det;
-        mask &= (t.cmpge(Vec4::splat(self.t_min())) & t.cmple(Vec4::splat(t_max))).bitmask();
-        let bu = v * inv_det;
-        let bv = w * inv_det;
-        let mut hits = [TriangleHit { t: 0.0, u: 0.0, v: 0.0 }; 4];
+        // The t error bound of the scalar test (`t_error_bound`), in the same operations
+        // lane for lane: on the lanes still in the mask every input is finite, so SIMD
+        // max and `f32::max` agree.
+        let max3 = |a: Vec4, b: Vec4, c: Vec4| a.abs().max(b.abs()).max(c.abs());
+        let (max_xt, max_yt, max_zt, max_e) =
+            (max3(ax, bx, cx), max3(ay, by, cy), max3(az, bz, cz), max3(u, v, w));
+        let (g2, g3, g5) = (Vec4::splat(gamma(2)), Vec4::splat(gamma(3)), Vec4::splat(gamma(5)));
+        let delta_z = g3 * max_zt;
+        let delta_x = g5 * (max_xt + max_zt);
+        let delta_y = g5 * (max_yt + max_zt);
+        let delta_e = Vec4::splat(2.0) * (g2 * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
+        let delta_t =
+            Vec4::splat(3.0) * (g3 * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+        mask &=
+            (t.cmpge(Vec4::splat(self.t_min())) & t.cmple(Vec4::splat(t_max)) & t.cmpgt(delta_t)).bitmask();
         if mask == 0 {
             return (0, hits);
         }
         // Lanes as arrays: indexing a `Vec4` by a run-time lane is a jump table.
-        let [ax, ay, az, bx, by, bz, cx, cy, cz] = [ax, ay, az, bx, by, bz, cx, cy, cz].map(|x| x.to_array());
-        let [u, v, w, inv_det, t, bu, bv] = [u, v, w, inv_det, t, bu, bv].map(|x| x.to_array());
-        let mut m = mask;
-        while m != 0 {
-            let i = m.trailing_zeros() as usize;
-            m &= m - 1;
-            // The t error bound and degeneracy check of the scalar test.
-            let delta_t = t_error_bound(
-                [ax[i], bx[i], cx[i]],
-                [ay[i], by[i], cy[i]],
-                [az[i], bz[i], cz[i]],
-                [u[i], v[i], w[i]],
-                inv_det[i],
-            );
-            if t[i] > delta_t {
-                hits[i] = TriangleHit { t: t[i], u: bu[i], v: bv[i] };
-            } else {
-                mask &= !(1 << i);
-            }
+        let (t, bu, bv) = (t.to_array(), (v * inv_det).to_array(), (w * inv_det).to_array());
+        for (i, h) in hits.iter_mut().enumerate() {
+            *h = TriangleHit { t: t[i], u: bu[i], v: bv[i] };
         }
         (mask, hits)
     }

@@ -1,16 +1,32 @@
 //! The bounding volume hierarchy: an object partition, each primitive in exactly one leaf.
 //!
 //! `binning.rs` holds the SAH sweep, `build.rs` the top-down construction, `node.rs` the
-//! 32-byte node, `traverse.rs` the queries.
+//! 32-byte binary node, `traverse.rs` the queries; the layouts the queries walk are the
+//! binary tree, `wide.rs` (4-wide nodes) and `wide8.rs` (8-wide nodes, with the AVX2 and
+//! AVX-512 walks in `wide8_x86.rs`), made by `collapse.rs` from the binary tree, with
+//! their leaves in the blocks of `block.rs`.
 
 mod binning;
+mod block;
 mod build;
+mod collapse;
 mod node;
 mod traverse;
 mod wide;
+mod wide8;
+#[cfg(target_arch = "x86_64")]
+mod wide8_x86;
 
 pub use node::BvhNode;
-pub use wide::{Block, Node4};
+pub use wide8::Isa;
+
+use block::Block;
+use wide::Node4;
+use wide8::Node8;
+#[cfg(not(target_arch = "x86_64"))]
+use wide8::PortableKernel as Kernel;
+#[cfg(target_arch = "x86_64")]
+use wide8_x86::Kernel;
 
 use crate::AccelKind;
 use crate::packed::PackedPrim;
@@ -58,8 +74,11 @@ pub enum BvhLayout {
     Binary,
     /// The binary tree collapsed to 4-wide nodes tested with SIMD, children visited
     /// nearest first.
-    #[default]
     Wide4,
+    /// The binary tree collapsed to 8-wide nodes tested with AVX2 or AVX-512 (or the
+    /// portable walk), children visited in a per-octant order fixed at build time.
+    #[default]
+    Wide8,
 }
 
 impl BvhLayout {
@@ -69,6 +88,7 @@ impl BvhLayout {
         match self {
             Self::Binary => "binary",
             Self::Wide4 => "wide4",
+            Self::Wide8 => "wide8",
         }
     }
 }
@@ -88,6 +108,8 @@ pub struct BvhParams {
     pub leaf_size: usize,
     /// The layout queries walk.
     pub layout: BvhLayout,
+    /// The instruction set of the 8-wide walks.
+    pub isa: Isa,
 }
 
 impl Default for BvhParams {
@@ -102,7 +124,8 @@ impl Default for BvhParams {
             t_trav: 0.125,
             t_isect: 1.0,
             leaf_size: 4,
-            layout: BvhLayout::Wide4,
+            layout: BvhLayout::Wide8,
+            isa: Isa::Auto,
         }
     }
 }
@@ -115,9 +138,12 @@ pub struct Bvh {
     /// empty for the wide layout, which keeps only what it walks).
     nodes: Vec<BvhNode>,
     prims: Vec<PackedPrim>,
-    /// The wide layout: 4-wide nodes and the leaves' blocks of up to four triangles.
+    /// The wide layouts: 4-wide or 8-wide nodes (one of the two is empty) and the leaves'
+    /// blocks of up to four triangles.
     wide: Vec<Node4>,
+    wide8: Vec<Node8>,
     blocks: Vec<Block>,
+    kernel: Kernel,
     /// The binary tree's node count and the finite primitives it was built over.
     binary_nodes: usize,
     finite: usize,
@@ -147,17 +173,21 @@ impl Bvh {
             nodes,
             prims: packed,
             wide: Vec::new(),
+            wide8: Vec::new(),
             blocks: Vec::new(),
+            kernel: Kernel::new(params.isa),
             binary_nodes,
             finite,
             params: *params,
             stats: AccelStats::default(),
             source: prims,
         };
-        if params.layout == BvhLayout::Wide4 {
-            let (wide, blocks) = wide::collapse(&bvh.nodes, &bvh.prims);
-            bvh.wide = wide;
-            bvh.blocks = blocks;
+        match params.layout {
+            BvhLayout::Binary => {}
+            BvhLayout::Wide4 => (bvh.wide, bvh.blocks) = wide::collapse(&bvh.nodes, &bvh.prims),
+            BvhLayout::Wide8 => (bvh.wide8, bvh.blocks) = wide8::collapse(&bvh.nodes, &bvh.prims),
+        }
+        if params.layout != BvhLayout::Binary {
             bvh.nodes = Vec::new();
             bvh.prims = Vec::new();
         }
@@ -167,6 +197,7 @@ impl Bvh {
         stats.memory_bytes = bvh.nodes.len() * size_of::<BvhNode>()
             + bvh.prims.len() * size_of::<PackedPrim>()
             + bvh.wide.len() * size_of::<Node4>()
+            + bvh.wide8.len() * size_of::<Node8>()
             + bvh.blocks.len() * size_of::<Block>();
         bvh.stats = stats;
         bvh
@@ -178,10 +209,21 @@ impl Bvh {
         &self.nodes
     }
 
-    /// The 4-wide nodes (empty for the binary layout).
+    /// The number of nodes of the layout the queries walk.
     #[must_use]
-    pub fn wide_nodes(&self) -> &[Node4] {
-        &self.wide
+    pub fn layout_nodes(&self) -> usize {
+        match self.params.layout {
+            BvhLayout::Binary => self.nodes.len(),
+            BvhLayout::Wide4 => self.wide.len(),
+            BvhLayout::Wide8 => self.wide8.len(),
+        }
+    }
+
+    /// The instruction set the 8-wide walks use (what `Isa::Auto` resolved to on this
+    /// CPU, or `Portable` where the one asked for is missing).
+    #[must_use]
+    pub fn isa(&self) -> Isa {
+        self.kernel.isa()
     }
 
     /// Every finite primitive exactly once among `ids`.
@@ -258,22 +300,26 @@ impl Bvh {
         self.check_ids(self.prims.iter().map(PackedPrim::id).collect())
     }
 
-    /// The wide layout: child boxes inside their parent's, children after their parent,
-    /// every block inside its leaf box, every primitive exactly once.
-    fn validate_wide(&self) -> Result<(), ValidationError> {
+    /// A wide layout: child boxes inside their parent's, children after their parent,
+    /// every leaf a run of blocks ending in its last, each block in one leaf, every block
+    /// inside its leaf box, every primitive exactly once. `slots(i)` lists node `i`'s
+    /// used slots as (box, child node or first block).
+    fn validate_wide(
+        &self,
+        count: usize,
+        slots: impl Fn(usize) -> Vec<(whitted_geom::Aabb, WideChild)>,
+    ) -> Result<(), ValidationError> {
         let mut ids = Vec::with_capacity(self.finite);
         let mut seen_blocks = vec![false; self.blocks.len()];
-        let mut stack = vec![(0usize, None::<whitted_geom::Aabb>)];
-        while let Some((i, parent_box)) = stack.pop() {
-            let node = self
-                .wide
-                .get(i)
-                .ok_or_else(|| ValidationError::Structure(format!("wide node {i} out of range")))?;
-            for slot in 0..4 {
-                let b = node.child_bounds(slot);
-                if b.is_empty() {
-                    continue;
-                }
+        let mut stack = vec![(0usize, None::<whitted_geom::Aabb>, 0usize)];
+        while let Some((i, parent_box, depth)) = stack.pop() {
+            if i >= count {
+                return Err(ValidationError::Structure(format!("wide node {i} out of range")));
+            }
+            if depth > MAX_DEPTH {
+                return Err(ValidationError::Structure(format!("wide node {i} deeper than {MAX_DEPTH}")));
+            }
+            for (slot, (b, child)) in slots(i).into_iter().enumerate() {
                 if let Some(p) = parent_box
                     && !p.contains_box(&b)
                 {
@@ -282,17 +328,19 @@ impl Bvh {
                         what: format!("wide child {slot} outside its parent's box"),
                     });
                 }
-                let (child, count) = node.child(slot);
-                if count == 0 {
-                    if child as usize <= i {
+                let first = match child {
+                    WideChild::Node(c) if c <= i => {
                         return Err(ValidationError::Structure(format!(
-                            "wide node {i}: child {child} not after it"
+                            "wide node {i}: child {c} not after it"
                         )));
                     }
-                    stack.push((child as usize, Some(b)));
-                    continue;
-                }
-                for k in child as usize..(child + count) as usize {
+                    WideChild::Node(c) => {
+                        stack.push((c, Some(b), depth + 1));
+                        continue;
+                    }
+                    WideChild::Leaf(first) => first,
+                };
+                for k in first.. {
                     let seen = seen_blocks
                         .get_mut(k)
                         .ok_or_else(|| ValidationError::Structure(format!("wide leaf reaches block {k}")))?;
@@ -308,6 +356,9 @@ impl Bvh {
                         }
                         ids.push(id);
                     }
+                    if self.blocks[k].is_last() {
+                        break;
+                    }
                 }
             }
         }
@@ -316,6 +367,53 @@ impl Bvh {
         }
         self.check_ids(ids)
     }
+
+    /// The used slots of 4-wide node `i`, checking that a leaf's block count matches its run.
+    fn slots4(&self, i: usize) -> Vec<(whitted_geom::Aabb, WideChild)> {
+        let node = &self.wide[i];
+        (0..4)
+            .map(|slot| (node.child_bounds(slot), node.child(slot)))
+            .filter(|(b, _)| !b.is_empty())
+            .map(|(b, (child, count))| {
+                let child = child as usize;
+                let run_ok = count == 0
+                    || (1..=count as usize).all(|k| {
+                        self.blocks.get(child + k - 1).is_some_and(|x| x.is_last() == (k == count as usize))
+                    });
+                let c = match (count, run_ok) {
+                    (0, _) => WideChild::Node(child),
+                    (_, true) => WideChild::Leaf(child),
+                    // A count that disagrees with the run: point past the blocks to fail.
+                    (_, false) => WideChild::Leaf(usize::MAX),
+                };
+                (b, c)
+            })
+            .collect()
+    }
+
+    /// The used slots of 8-wide node `i`.
+    fn slots8(&self, i: usize) -> Vec<(whitted_geom::Aabb, WideChild)> {
+        let node = &self.wide8[i];
+        (0..8)
+            .map(|slot| (node.child_bounds(slot), node.child(slot)))
+            .filter(|(b, _)| !b.is_empty())
+            .map(|(b, r)| {
+                let c = if r & wide8::LEAF != 0 {
+                    WideChild::Leaf((r & !wide8::LEAF) as usize)
+                } else {
+                    WideChild::Node(r as usize)
+                };
+                (b, c)
+            })
+            .collect()
+    }
+}
+
+/// What a wide node's slot points at.
+#[derive(Clone, Copy)]
+enum WideChild {
+    Node(usize),
+    Leaf(usize),
 }
 
 /// Statistics of the binary tree: the SAH cost as the expected node visits plus
@@ -366,7 +464,7 @@ impl Bvh {
             )));
         }
         if n == 0 {
-            return if self.nodes.is_empty() && self.wide.is_empty() {
+            return if self.nodes.is_empty() && self.wide.is_empty() && self.wide8.is_empty() {
                 Ok(())
             } else {
                 Err(ValidationError::Structure("nodes without primitives".into()))
@@ -374,7 +472,8 @@ impl Bvh {
         }
         match self.params.layout {
             BvhLayout::Binary => self.validate_binary(),
-            BvhLayout::Wide4 => self.validate_wide(),
+            BvhLayout::Wide4 => self.validate_wide(self.wide.len(), |i| self.slots4(i)),
+            BvhLayout::Wide8 => self.validate_wide(self.wide8.len(), |i| self.slots8(i)),
         }
     }
 }

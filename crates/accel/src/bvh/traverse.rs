@@ -6,7 +6,7 @@
 //! each pushed child's entry distance, so a child beyond a hit found meanwhile is skipped
 //! when popped.
 
-use super::{Bvh, BvhLayout, wide};
+use super::{Bvh, BvhLayout, block, wide};
 use crate::counters::Counter;
 use crate::packed::{any_in, closest_in};
 use crate::primitive::{Hit, RayQuery};
@@ -112,13 +112,16 @@ impl Bvh {
             return None;
         }
         let q = RayQuery::new(ray, self.test);
-        if self.params.layout == BvhLayout::Wide4 {
-            let mut v = wide::Closest { best: None, t_max: ray.t_max };
-            wide::walk(&self.wide, &self.blocks, &q, &mut v, c);
-            return v.best;
+        let mut v = block::Closest { best: None, t_max: ray.t_max };
+        match self.params.layout {
+            BvhLayout::Wide8 => self.kernel.walk::<C, _, true>(&self.wide8, &self.blocks, &q, &mut v, c),
+            BvhLayout::Wide4 => wide::walk(&self.wide, &self.blocks, &q, &mut v, c),
+            BvhLayout::Binary => {
+                let mut v = Closest { best: None, t_max: ray.t_max };
+                self.walk(&q, &mut v, c);
+                return v.best;
+            }
         }
-        let mut v = Closest { best: None, t_max: ray.t_max };
-        self.walk(&q, &mut v, c);
         v.best
     }
 
@@ -127,11 +130,12 @@ impl Bvh {
             return false;
         }
         let q = RayQuery::new(ray, self.test);
-        if self.params.layout == BvhLayout::Wide4 {
-            let mut v = wide::Any { t_max: ray.t_max, found: false };
-            wide::walk(&self.wide, &self.blocks, &q, &mut v, c);
-            return v.found;
+        let mut v = block::Any { t_max: ray.t_max, found: false };
+        match self.params.layout {
+            BvhLayout::Wide8 => self.kernel.walk::<C, _, false>(&self.wide8, &self.blocks, &q, &mut v, c),
+            BvhLayout::Wide4 => wide::walk(&self.wide, &self.blocks, &q, &mut v, c),
+            BvhLayout::Binary => return self.walk(&q, &mut Any { t_max: ray.t_max }, c),
         }
-        self.walk(&q, &mut Any { t_max: ray.t_max }, c)
+        v.found
     }
 }

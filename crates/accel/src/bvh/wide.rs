@@ -4,102 +4,16 @@
 //! 2008, "Getting Rid of Packets", §3; Dammertz et al. 2008, "Shallow Bounding Volume
 //! Hierarchies for Fast SIMD Ray Tracing of Incoherent Rays").
 
+use super::block::{Block, Leaves, push_leaf};
+use super::collapse::wide_children;
 use super::node::BvhNode;
 use crate::counters::Counter;
-use crate::packed::{PackedPrim, closer};
-use crate::primitive::{Hit, RayQuery};
+use crate::packed::PackedPrim;
+use crate::primitive::RayQuery;
 use crate::stack::Stack;
 use glam::{BVec4A, Vec4};
+use whitted_geom::Aabb;
 use whitted_geom::aabb::SLAB_FAR_SCALE;
-use whitted_geom::{Aabb, Sphere, Triangle4, TriangleTest, Vec3};
-
-/// A leaf's primitives in groups the leaf test takes at once: up to four triangles in SIMD
-/// form, or one sphere.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Block {
-    /// Up to four triangles and their ids.
-    Triangles(Triangle4, [u32; 4]),
-    /// A sphere and its id.
-    Sphere(Sphere, u32),
-}
-
-impl Block {
-    /// The ids of the primitives in the block.
-    pub fn ids(&self) -> impl Iterator<Item = u32> + '_ {
-        let (ids, n): (&[u32], usize) = match self {
-            Self::Triangles(t, ids) => (ids, t.count()),
-            Self::Sphere(_, id) => (std::slice::from_ref(id), 1),
-        };
-        ids[..n].iter().copied()
-    }
-
-    /// Every hit in the block within [t_min, t_max], as `visit(hit)`; `visit` returns
-    /// whether to stop, and so does this.
-    #[inline(always)]
-    fn hits<C: Counter>(
-        &self,
-        q: &RayQuery,
-        t_max: f32,
-        c: &mut C,
-        mut visit: impl FnMut(Hit) -> bool,
-    ) -> bool {
-        match self {
-            Self::Triangles(t, ids) => {
-                for _ in 0..t.count() {
-                    c.primitive();
-                }
-                match q.test() {
-                    TriangleTest::Watertight => {
-                        let (mut mask, hits) = q.watertight().intersect4(t, t_max);
-                        while mask != 0 {
-                            let i = mask.trailing_zeros() as usize;
-                            mask &= mask - 1;
-                            let h = hits[i];
-                            if visit(Hit { t: h.t, u: h.u, v: h.v, prim: ids[i] }) {
-                                return true;
-                            }
-                        }
-                        false
-                    }
-                    TriangleTest::MollerTrumbore => (0..t.count()).any(|i| {
-                        let [p0, p1, p2] = t.triangle(i);
-                        q.triangle(p0, p1, p2, t_max)
-                            .is_some_and(|(t, u, v)| visit(Hit { t, u, v, prim: ids[i] }))
-                    }),
-                }
-            }
-            Self::Sphere(s, id) => {
-                c.primitive();
-                q.sphere(s, t_max).is_some_and(|t| visit(Hit { t, u: 0.0, v: 0.0, prim: *id }))
-            }
-        }
-    }
-}
-
-/// Groups a leaf's primitives into blocks: its triangles four at a time, in order, then
-/// its spheres.
-fn blocks_of(prims: &[PackedPrim], out: &mut Vec<Block>) {
-    let tris: Vec<([Vec3; 3], u32)> = prims
-        .iter()
-        .filter_map(|p| match *p {
-            PackedPrim::Triangle(t, id) => Some((t, id)),
-            PackedPrim::Sphere(..) => None,
-        })
-        .collect();
-    for chunk in tris.chunks(4) {
-        let verts: Vec<[Vec3; 3]> = chunk.iter().map(|(t, _)| *t).collect();
-        let mut ids = [u32::MAX; 4];
-        for (slot, (_, id)) in chunk.iter().enumerate() {
-            ids[slot] = *id;
-        }
-        out.push(Block::Triangles(Triangle4::new(&verts), ids));
-    }
-    for p in prims {
-        if let PackedPrim::Sphere(s, id) = *p {
-            out.push(Block::Sphere(s, id));
-        }
-    }
-}
 
 /// A node of four children in structure-of-arrays form: the children's box coordinates
 /// as six 4-lane vectors, then per child its node index (interior) or first block (leaf),
@@ -107,7 +21,7 @@ fn blocks_of(prims: &[PackedPrim], out: &mut Vec<Block>) {
 /// box (min = +∞, max = −∞), which no ray hits. 128 bytes: two cache lines.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
-pub struct Node4 {
+pub(crate) struct Node4 {
     /// min x, max x, min y, max y, min z, max z of the four children.
     bounds: [Vec4; 6],
     child: [u32; 4],
@@ -133,7 +47,7 @@ impl Node4 {
 
     /// The box of child `slot`.
     #[must_use]
-    pub fn child_bounds(&self, slot: usize) -> Aabb {
+    pub(crate) fn child_bounds(&self, slot: usize) -> Aabb {
         let b = &self.bounds;
         Aabb::new(
             glam::Vec3::new(b[0][slot], b[2][slot], b[4][slot]),
@@ -144,7 +58,7 @@ impl Node4 {
     /// (node index or first block, block count) of child `slot`; count 0 is an interior
     /// child (or an unused slot, whose box is empty).
     #[must_use]
-    pub fn child(&self, slot: usize) -> (u32, u32) {
+    pub(crate) fn child(&self, slot: usize) -> (u32, u32) {
         (self.child[slot], self.count[slot])
     }
 }
@@ -153,7 +67,7 @@ impl Node4 {
 /// first: each wide node takes a binary node's children and keeps opening the interior
 /// child of largest surface area until it holds four (the SAH-guided collapse of Wald et
 /// al. 2008). Returns the nodes and the leaves' blocks.
-pub fn collapse(nodes: &[BvhNode], prims: &[PackedPrim]) -> (Vec<Node4>, Vec<Block>) {
+pub(crate) fn collapse(nodes: &[BvhNode], prims: &[PackedPrim]) -> (Vec<Node4>, Vec<Block>) {
     let mut out = Vec::with_capacity(nodes.len() / 2 + 1);
     let mut blocks = Vec::with_capacity(prims.len() / 2 + 1);
     if nodes.is_empty() {
@@ -171,16 +85,11 @@ pub fn collapse(nodes: &[BvhNode], prims: &[PackedPrim]) -> (Vec<Node4>, Vec<Blo
 }
 
 /// Appends the blocks of binary leaf `leaf`; returns (first block, block count).
-fn leaf_blocks(leaf: &BvhNode, prims: &[PackedPrim], blocks: &mut Vec<Block>) -> (u32, u32) {
+pub(super) fn leaf_blocks(leaf: &BvhNode, prims: &[PackedPrim], blocks: &mut Vec<Block>) -> (u32, u32) {
     let first = blocks.len();
     let start = leaf.offset() as usize;
-    blocks_of(&prims[start..start + leaf.count() as usize], blocks);
-    (first as u32, (blocks.len() - first) as u32)
-}
-
-/// The binary children of interior node `i`.
-fn children(nodes: &[BvhNode], i: usize) -> [usize; 2] {
-    [i + 1, nodes[i].offset() as usize]
+    let count = push_leaf(&prims[start..start + leaf.count() as usize], blocks);
+    (first as u32, count as u32)
 }
 
 /// Writes the wide node for binary interior node `i` and its subtrees; returns its index.
@@ -191,20 +100,7 @@ fn emit(
     out: &mut Vec<Node4>,
     blocks: &mut Vec<Block>,
 ) -> u32 {
-    let mut slots: Vec<usize> = children(nodes, i).to_vec();
-    while slots.len() < 4 {
-        let open = slots
-            .iter()
-            .enumerate()
-            .filter(|&(_, &c)| !nodes[c].is_leaf())
-            .max_by(|a, b| nodes[*a.1].bounds.surface_area().total_cmp(&nodes[*b.1].bounds.surface_area()))
-            .map(|(k, _)| k);
-        let Some(k) = open else { break };
-        let c = slots.remove(k);
-        let [l, r] = children(nodes, c);
-        slots.insert(k, r);
-        slots.insert(k, l);
-    }
+    let slots = wide_children(nodes, i, 4);
     let me = out.len();
     out.push(Node4::empty());
     let mut node = Node4::empty();
@@ -260,57 +156,6 @@ impl Ray4 {
     }
 }
 
-/// What a walk does at a leaf: returns true to stop.
-pub(super) trait Leaves<C: Counter> {
-    fn leaf(&mut self, blocks: &[Block], q: &RayQuery, c: &mut C) -> bool;
-    fn t_max(&self) -> f32;
-}
-
-/// Finds the closest hit.
-pub(super) struct Closest {
-    pub best: Option<Hit>,
-    pub t_max: f32,
-}
-
-impl<C: Counter> Leaves<C> for Closest {
-    #[inline(always)]
-    fn leaf(&mut self, blocks: &[Block], q: &RayQuery, c: &mut C) -> bool {
-        for b in blocks {
-            let (best, t_max) = (&mut self.best, &mut self.t_max);
-            b.hits(q, *t_max, c, |h| {
-                if closer(&h, best) {
-                    *t_max = h.t;
-                    *best = Some(h);
-                }
-                false
-            });
-        }
-        false
-    }
-    #[inline(always)]
-    fn t_max(&self) -> f32 {
-        self.t_max
-    }
-}
-
-/// Stops at the first hit.
-pub(super) struct Any {
-    pub t_max: f32,
-    pub found: bool,
-}
-
-impl<C: Counter> Leaves<C> for Any {
-    #[inline(always)]
-    fn leaf(&mut self, blocks: &[Block], q: &RayQuery, c: &mut C) -> bool {
-        self.found = blocks.iter().any(|b| b.hits(q, self.t_max, c, |_| true));
-        self.found
-    }
-    #[inline(always)]
-    fn t_max(&self) -> f32 {
-        self.t_max
-    }
-}
-
 /// Stack entries: at most 3 per level (4 children, one visited at once) and 64 levels.
 const STACK: usize = 3 * 64 + 4;
 
@@ -342,7 +187,7 @@ pub(super) fn walk<C: Counter, L: Leaves<C>>(
     loop {
         if current.count > 0 {
             let first = current.child as usize;
-            if v.leaf(&blocks[first..first + current.count as usize], q, c) {
+            if v.leaf(blocks, first, q, c) {
                 return;
             }
         } else {

@@ -1,0 +1,225 @@
+//! Leaf blocks, the form in which the wide layouts keep their leaves' primitives, and the
+//! one leaf visitor every wide walk calls: closest hit or any hit.
+//!
+//! A leaf is a run of consecutive blocks, the last of which is marked, so a node's child
+//! reference needs only the first block's index (Embree's "Triangle4" leaves: Wald et al.
+//! 2014, "Embree: A Kernel Framework for Efficient CPU Ray Tracing", §4.2).
+
+use crate::counters::Counter;
+use crate::packed::{PackedPrim, closer};
+use crate::primitive::{Hit, RayQuery};
+use whitted_geom::{Sphere, Triangle4, TriangleTest, Vec3};
+
+/// What a block holds: up to four triangles in SIMD form, or one sphere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Prims {
+    /// Up to four triangles and their ids.
+    Triangles(Triangle4, [u32; 4]),
+    /// A sphere and its id.
+    Sphere(Sphere, u32),
+}
+
+/// A group of primitives the leaf test takes at once, and whether it ends its leaf.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Block {
+    prims: Prims,
+    last: bool,
+}
+
+impl Block {
+    /// The ids of the primitives in the block.
+    pub(crate) fn ids(&self) -> impl Iterator<Item = u32> + '_ {
+        let (ids, n): (&[u32], usize) = match &self.prims {
+            Prims::Triangles(t, ids) => (ids, t.count()),
+            Prims::Sphere(_, id) => (std::slice::from_ref(id), 1),
+        };
+        ids[..n].iter().copied()
+    }
+
+    /// Whether this is the last block of its leaf.
+    #[inline(always)]
+    pub(crate) fn is_last(&self) -> bool {
+        self.last
+    }
+
+    /// Every hit in the block within [t_min, t_max], as `visit(hit)`; `visit` returns
+    /// whether to stop, and so does this.
+    #[inline(always)]
+    fn hits<C: Counter>(
+        &self,
+        q: &RayQuery,
+        t_max: f32,
+        c: &mut C,
+        mut visit: impl FnMut(Hit) -> bool,
+    ) -> bool {
+        match &self.prims {
+            Prims::Triangles(t, ids) => {
+                for _ in 0..t.count() {
+                    c.primitive();
+                }
+                match q.test() {
+                    TriangleTest::Watertight => {
+                        let (mut mask, hits) = q.watertight().intersect4(t, t_max);
+                        while mask != 0 {
+                            let i = mask.trailing_zeros() as usize;
+                            mask &= mask - 1;
+                            let h = hits[i];
+                            if visit(Hit { t: h.t, u: h.u, v: h.v, prim: ids[i] }) {
+                                return true;
+                            }
+                        }
+                        false
+                    }
+                    TriangleTest::MollerTrumbore => (0..t.count()).any(|i| {
+                        let [p0, p1, p2] = t.triangle(i);
+                        q.triangle(p0, p1, p2, t_max)
+                            .is_some_and(|(t, u, v)| visit(Hit { t, u, v, prim: ids[i] }))
+                    }),
+                }
+            }
+            Prims::Sphere(s, id) => {
+                c.primitive();
+                q.sphere(s, t_max).is_some_and(|t| visit(Hit { t, u: 0.0, v: 0.0, prim: *id }))
+            }
+        }
+    }
+}
+
+/// Appends a leaf's primitives as blocks: its triangles four at a time, in order, then its
+/// spheres; the final block is marked as the leaf's last. Returns the number appended.
+pub(crate) fn push_leaf(prims: &[PackedPrim], out: &mut Vec<Block>) -> usize {
+    let first = out.len();
+    let mut tris = [[Vec3::ZERO; 3]; 4];
+    let mut ids = [u32::MAX; 4];
+    let mut n = 0;
+    for p in prims {
+        if let PackedPrim::Triangle(t, id) = *p {
+            tris[n] = t;
+            ids[n] = id;
+            n += 1;
+            if n == 4 {
+                out.push(Block { prims: Prims::Triangles(Triangle4::new(&tris), ids), last: false });
+                ids = [u32::MAX; 4];
+                n = 0;
+            }
+        }
+    }
+    if n > 0 {
+        out.push(Block { prims: Prims::Triangles(Triangle4::new(&tris[..n]), ids), last: false });
+    }
+    for p in prims {
+        if let PackedPrim::Sphere(s, id) = *p {
+            out.push(Block { prims: Prims::Sphere(s, id), last: false });
+        }
+    }
+    if out.len() > first
+        && let Some(b) = out.last_mut()
+    {
+        b.last = true;
+    }
+    out.len() - first
+}
+
+/// What a walk does at a leaf: the leaf visitor shared by every wide walk. `leaf` tests
+/// the blocks from `first` to the end of their leaf and returns true to stop the walk.
+pub(crate) trait Leaves<C: Counter> {
+    fn leaf(&mut self, blocks: &[Block], first: usize, q: &RayQuery, c: &mut C) -> bool;
+    fn t_max(&self) -> f32;
+}
+
+/// Calls `f` on each block of the leaf that starts at `first` until it returns true;
+/// returns whether it did. (A plain loop: a `take_while` over the slice was not inlined
+/// into the walks.)
+#[inline(always)]
+fn each_block(blocks: &[Block], first: usize, mut f: impl FnMut(&Block) -> bool) -> bool {
+    let mut i = first;
+    loop {
+        let b = &blocks[i];
+        if f(b) {
+            return true;
+        }
+        if b.last {
+            return false;
+        }
+        i += 1;
+    }
+}
+
+/// Finds the closest hit.
+pub(crate) struct Closest {
+    pub best: Option<Hit>,
+    pub t_max: f32,
+}
+
+impl<C: Counter> Leaves<C> for Closest {
+    #[inline(always)]
+    fn leaf(&mut self, blocks: &[Block], first: usize, q: &RayQuery, c: &mut C) -> bool {
+        let mut i = first;
+        let (best, t_max) = (&mut self.best, &mut self.t_max);
+        loop {
+            let b = &blocks[i];
+            b.hits(q, *t_max, c, |h| {
+                if closer(&h, best) {
+                    *t_max = h.t;
+                    *best = Some(h);
+                }
+                false
+            });
+            if b.last {
+                return false;
+            }
+            i += 1;
+        }
+    }
+    #[inline(always)]
+    fn t_max(&self) -> f32 {
+        self.t_max
+    }
+}
+
+/// Stops at the first hit.
+pub(crate) struct Any {
+    pub t_max: f32,
+    pub found: bool,
+}
+
+impl<C: Counter> Leaves<C> for Any {
+    #[inline(always)]
+    fn leaf(&mut self, blocks: &[Block], first: usize, q: &RayQuery, c: &mut C) -> bool {
+        let t_max = self.t_max;
+        self.found = each_block(blocks, first, |b| b.hits(q, t_max, c, |_| true));
+        self.found
+    }
+    #[inline(always)]
+    fn t_max(&self) -> f32 {
+        self.t_max
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_leaf_is_cut_into_blocks_and_its_last_is_marked() {
+        let tri = |k: u32| PackedPrim::Triangle([Vec3::ZERO, Vec3::X, Vec3::Y * (1 + k) as f32], k);
+        let mut prims: Vec<PackedPrim> = (0..6).map(tri).collect();
+        prims.insert(2, PackedPrim::Sphere(Sphere::new(Vec3::ONE, 0.5), 9));
+        let mut out = Vec::new();
+        assert_eq!(push_leaf(&prims[..1], &mut out), 1);
+        assert_eq!(push_leaf(&prims, &mut out), 3);
+        let lasts: Vec<bool> = out.iter().map(Block::is_last).collect();
+        assert_eq!(lasts, [true, false, false, true]);
+        let ids: Vec<u32> = out[1..].iter().flat_map(|b| b.ids().collect::<Vec<_>>()).collect();
+        assert_eq!(ids, [0, 1, 2, 3, 4, 5, 9]);
+        let count = |first| {
+            let mut n = 0;
+            each_block(&out, first, |_| {
+                n += 1;
+                false
+            });
+            n
+        };
+        assert_eq!((count(0), count(1)), (1, 3));
+    }
+}

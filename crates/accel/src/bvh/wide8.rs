@@ -1,0 +1,338 @@
+//! The 8-wide BVH: the binary SAH tree collapsed so that each node holds up to eight
+//! children, tested against a ray in one pass of 8-lane SIMD (AVX2, `wide8_x86.rs`) or,
+//! where the CPU has no AVX2, by the portable walk below. This is Embree's default layout
+//! on AVX machines (Wald et al. 2014, "Embree: A Kernel Framework for Efficient CPU Ray
+//! Tracing", §4.1; Áfra 2013, "Faster Incoherent Ray Traversal Using 8-Wide AVX
+//! Instructions").
+//!
+//! Children are visited in an order fixed per node and per ray octant at build time
+//! (the child order of the compressed wide BVH: Ylitie, Karras & Laine 2017, "Efficient
+//! Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", §3.2; tinybvh's
+//! BVH8_CPU stores it the same way), so a walk needs no data-dependent branch to order
+//! the children it hits: it stores them all, far to near, and takes the nearest.
+
+use super::block::{Block, Leaves, push_leaf};
+use super::collapse::wide_children;
+use super::node::BvhNode;
+use crate::counters::Counter;
+use crate::packed::PackedPrim;
+use crate::primitive::RayQuery;
+use crate::stack::Stack;
+use whitted_geom::aabb::SLAB_FAR_SCALE;
+use whitted_geom::{Aabb, Vec3};
+
+/// The flag of a child reference that points at a leaf (its first block) rather than a node.
+pub(crate) const LEAF: u32 = 1 << 31;
+
+/// A node of eight children in structure-of-arrays form. 256 bytes, four cache lines:
+/// - `bounds[2a]`, `bounds[2a + 1]`: the children's min and max on axis a (an unused
+///   slot has min = +∞ and max = −∞, a box no ray hits);
+/// - `child`: per slot a node index, or `LEAF` | the leaf's first block;
+/// - `order`: per ray octant (bit a set when the direction is negative on axis a), the
+///   slots as eight 4-bit fields, farthest first for a ray of that octant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub(crate) struct Node8 {
+    pub(super) bounds: [[f32; 8]; 6],
+    pub(super) child: [u32; 8],
+    pub(super) order: [u32; 8],
+}
+
+const _: () = assert!(std::mem::size_of::<Node8>() == 256);
+
+impl Node8 {
+    fn empty() -> Self {
+        let (lo, hi) = ([f32::INFINITY; 8], [f32::NEG_INFINITY; 8]);
+        Self { bounds: [lo, hi, lo, hi, lo, hi], child: [0; 8], order: [0x0123_4567; 8] }
+    }
+
+    /// The box of child `slot`.
+    pub(crate) fn child_bounds(&self, slot: usize) -> Aabb {
+        let b = &self.bounds;
+        Aabb::new(
+            Vec3::new(b[0][slot], b[2][slot], b[4][slot]),
+            Vec3::new(b[1][slot], b[3][slot], b[5][slot]),
+        )
+    }
+
+    /// The reference of child `slot`.
+    pub(crate) fn child(&self, slot: usize) -> u32 {
+        self.child[slot]
+    }
+
+    /// Fills the slots with `kids` (box, reference), in order of increasing surface area
+    /// (so the walk that takes children in slot order from the top of its stack, the
+    /// any-hit walk, opens the largest first), and sets the per-octant orders.
+    fn fill(&mut self, mut kids: Vec<(Aabb, u32)>) {
+        kids.sort_by(|a, b| a.0.surface_area().total_cmp(&b.0.surface_area()));
+        for (slot, (b, r)) in kids.iter().enumerate() {
+            for axis in 0..3 {
+                self.bounds[2 * axis][slot] = b.min[axis];
+                self.bounds[2 * axis + 1][slot] = b.max[axis];
+            }
+            self.child[slot] = *r;
+        }
+        for (octant, order) in self.order.iter_mut().enumerate() {
+            let dir = Vec3::new(sign(octant, 0), sign(octant, 1), sign(octant, 2));
+            // Farthest along the octant's diagonal first; unused slots first of all: they
+            // are never hit, so where they stand does not matter.
+            let key = |s: usize| kids.get(s).map_or(f32::INFINITY, |(b, _)| b.centroid().dot(dir));
+            let mut slots: [usize; 8] = std::array::from_fn(|s| s);
+            slots.sort_by(|&a, &b| key(b).total_cmp(&key(a)));
+            *order = slots.iter().enumerate().fold(0, |o, (k, &s)| o | (s as u32) << (4 * k));
+        }
+    }
+}
+
+/// −1 when octant `octant` has a negative direction on `axis`, else +1.
+fn sign(octant: usize, axis: usize) -> f32 {
+    if octant >> axis & 1 == 1 { -1.0 } else { 1.0 }
+}
+
+/// Collapses the binary tree `nodes` (leaves over `prims`) into 8-wide nodes, depth
+/// first, with the leaves' blocks. The root is node 0; a tree that is a single leaf gets
+/// a root holding that leaf alone.
+pub(crate) fn collapse(nodes: &[BvhNode], prims: &[PackedPrim]) -> (Vec<Node8>, Vec<Block>) {
+    let mut out = Vec::with_capacity(nodes.len() / 4 + 1);
+    let mut blocks = Vec::with_capacity(prims.len() / 3 + 1);
+    if nodes.is_empty() {
+        return (out, blocks);
+    }
+    if nodes[0].is_leaf() {
+        let mut n = Node8::empty();
+        let first = leaf(&nodes[0], prims, &mut blocks);
+        n.fill(vec![(nodes[0].bounds, first)]);
+        out.push(n);
+        return (out, blocks);
+    }
+    emit(nodes, prims, 0, &mut out, &mut blocks);
+    (out, blocks)
+}
+
+/// Appends binary leaf `node`'s blocks; returns its child reference.
+fn leaf(node: &BvhNode, prims: &[PackedPrim], blocks: &mut Vec<Block>) -> u32 {
+    let first = blocks.len() as u32;
+    let start = node.offset() as usize;
+    push_leaf(&prims[start..start + node.count() as usize], blocks);
+    LEAF | first
+}
+
+/// Writes the wide node for binary interior node `i` and its subtrees; returns its index.
+fn emit(
+    nodes: &[BvhNode],
+    prims: &[PackedPrim],
+    i: usize,
+    out: &mut Vec<Node8>,
+    blocks: &mut Vec<Block>,
+) -> u32 {
+    let me = out.len();
+    out.push(Node8::empty());
+    let kids = wide_children(nodes, i, 8)
+        .into_iter()
+        .map(|c| {
+            let b = &nodes[c];
+            let r = if b.is_leaf() { leaf(b, prims, blocks) } else { emit(nodes, prims, c, out, blocks) };
+            (b.bounds, r)
+        })
+        .collect();
+    out[me].fill(kids);
+    me as u32
+}
+
+/// The instruction set a walk of the 8-wide tree uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Isa {
+    /// The best this CPU has, detected once when the structure is built.
+    #[default]
+    Auto,
+    /// Plain Rust, on any CPU.
+    Portable,
+    /// AVX2 (x86-64).
+    Avx2,
+    /// AVX-512 F and VL (x86-64): AVX2's walk with the hit children compressed by
+    /// `vpcompressd` instead of a table.
+    Avx512,
+}
+
+impl Isa {
+    /// Every choice, in the order `--param bvh.isa` lists them.
+    pub const ALL: [Isa; 4] = [Isa::Auto, Isa::Portable, Isa::Avx2, Isa::Avx512];
+
+    /// The name used with `--param bvh.isa=`.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Portable => "portable",
+            Self::Avx2 => "avx2",
+            Self::Avx512 => "avx512",
+        }
+    }
+
+    /// Whether this CPU can run the instruction set.
+    #[must_use]
+    pub fn available(self) -> bool {
+        match self {
+            Self::Auto | Self::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx2 => is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Self::Avx512 => {
+                is_x86_feature_detected!("avx2")
+                    && is_x86_feature_detected!("avx512f")
+                    && is_x86_feature_detected!("avx512vl")
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            Self::Avx2 | Self::Avx512 => false,
+        }
+    }
+
+    /// The instruction sets this CPU can run, `Auto` excluded.
+    #[must_use]
+    pub fn supported() -> Vec<Isa> {
+        Self::ALL.into_iter().filter(|i| *i != Self::Auto && i.available()).collect()
+    }
+
+    /// `Auto` made concrete: the widest available (see docs/accel.md for the measurement
+    /// behind preferring AVX2's table over AVX-512's compress).
+    #[must_use]
+    pub fn resolve(self) -> Isa {
+        match self {
+            Self::Auto if Self::Avx2.available() => Self::Avx2,
+            Self::Auto => Self::Portable,
+            other => other,
+        }
+    }
+}
+
+/// Stack entries: a node pushes at most 7 more than it pops, the wide tree is no deeper
+/// than the binary one (`MAX_DEPTH`), and a push writes 8 lanes at once.
+pub(super) const STACK: usize = 7 * super::MAX_DEPTH + 8;
+
+/// The ray as the 8-wide walks use it: origin, 1/d for entry distances, 1/d·(1 + 2γ₃)
+/// for exit distances (the conservative widening of Ize 2013, "Robust BVH Ray
+/// Traversal", JCGT 2(2), eq. 6, applied once to the reciprocal rather than to every
+/// t_far; the bound holds as well since it only adds one rounding of the product, as
+/// Embree's robust mode does), the rows of a node's bounds holding each axis's entry and
+/// exit planes, and the octant.
+pub(super) struct Ray8 {
+    pub(super) origin: [f32; 3],
+    pub(super) inv: [f32; 3],
+    pub(super) inv_far: [f32; 3],
+    pub(super) near: [usize; 3],
+    pub(super) far: [usize; 3],
+    pub(super) t_min: f32,
+    pub(super) octant: usize,
+}
+
+impl Ray8 {
+    pub(super) fn new(q: &RayQuery) -> Self {
+        let b = &q.boxes;
+        let neg = b.dir_is_neg;
+        let inv = [b.inv_dir.x, b.inv_dir.y, b.inv_dir.z];
+        Self {
+            origin: [b.origin.x, b.origin.y, b.origin.z],
+            inv,
+            inv_far: inv.map(|i| i * SLAB_FAR_SCALE),
+            near: [neg[0], 2 + neg[1], 4 + neg[2]],
+            far: [1 - neg[0], 3 - neg[1], 5 - neg[2]],
+            t_min: b.t_min,
+            octant: neg[0] | neg[1] << 1 | neg[2] << 2,
+        }
+    }
+
+    /// The entry distance of child `slot` and whether it is hit within [t_min, t_max].
+    /// The operations and their order are those of the SIMD walks, lane for lane: a NaN
+    /// slab value (0·∞) is dropped because the accumulated bound is the second operand.
+    #[inline(always)]
+    fn hit(&self, n: &Node8, slot: usize, t_max: f32) -> (f32, bool) {
+        let b = &n.bounds;
+        let mut t_near = self.t_min;
+        let mut t_far = t_max;
+        for a in (0..3).rev() {
+            let near = (b[self.near[a]][slot] - self.origin[a]) * self.inv[a];
+            let far = (b[self.far[a]][slot] - self.origin[a]) * self.inv_far[a];
+            t_near = if near > t_near { near } else { t_near };
+            t_far = if far < t_far { far } else { t_far };
+        }
+        (t_near, t_near <= t_far)
+    }
+}
+
+/// The portable walk of the 8-wide tree. `ORDERED` walks find the closest hit: children
+/// are pushed far to near with their entry distances, and a popped child beyond the
+/// closest hit so far is skipped; unordered walks (any hit) push children in slot order
+/// and keep no distances. The SIMD walks visit the same nodes in the same order.
+pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+    nodes: &[Node8],
+    blocks: &[Block],
+    q: &RayQuery,
+    v: &mut L,
+    c: &mut C,
+) {
+    if nodes.is_empty() {
+        return;
+    }
+    let ray = Ray8::new(q);
+    let mut stack: Stack<(u32, f32), STACK> = Stack::new();
+    let mut current = 0u32;
+    loop {
+        if current & LEAF != 0 {
+            if v.leaf(blocks, (current & !LEAF) as usize, q, c) {
+                return;
+            }
+        } else {
+            c.node();
+            let n = &nodes[current as usize];
+            let order = if ORDERED { n.order[ray.octant] } else { 0x7654_3210 };
+            let mut next = None;
+            for k in 0..8 {
+                let slot = (order >> (4 * k) & 15) as usize;
+                let (t, hit) = ray.hit(n, slot, v.t_max());
+                if hit {
+                    if let Some(e) = next {
+                        stack.push(e);
+                    }
+                    next = Some((n.child[slot], t));
+                }
+            }
+            if let Some((child, _)) = next {
+                current = child;
+                continue;
+            }
+        }
+        loop {
+            let Some((child, t)) = stack.pop() else { return };
+            if !ORDERED || t <= v.t_max() {
+                current = child;
+                break;
+            }
+        }
+    }
+}
+
+/// Where the CPU is not x86-64, every 8-wide tree takes the portable walk.
+#[cfg(not(target_arch = "x86_64"))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct PortableKernel;
+
+#[cfg(not(target_arch = "x86_64"))]
+impl PortableKernel {
+    pub(super) fn new(_isa: Isa) -> Self {
+        Self
+    }
+    pub(super) fn isa(self) -> Isa {
+        Isa::Portable
+    }
+    #[inline(always)]
+    pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+        self,
+        nodes: &[Node8],
+        blocks: &[Block],
+        q: &RayQuery,
+        v: &mut L,
+        c: &mut C,
+    ) {
+        walk::<C, L, ORDERED>(nodes, blocks, q, v, c)
+    }
+}

@@ -1,0 +1,206 @@
+//! The 8-wide walks in AVX2 and AVX-512, selected once per structure (never per ray) by
+//! [`Kernel`], which is made only after the CPU was found to have the instructions.
+//!
+//! Per node: the eight slab tests in 8-lane registers; the hit lanes permuted into the
+//! node's far-to-near order for the ray's octant (`Node8::order`) and compressed to the
+//! front (a 256-entry table of positions, or `vpcompressd` on AVX-512); all of them
+//! stored to the stack in one unconditional store, with their entry distances; the
+//! nearest taken as the next node. No branch depends on which children were hit, only on
+//! whether any was (tinybvh's BVH8_CPU walk does the same; Áfra 2013 §3 measures the
+//! sorting branches it replaces).
+#![allow(
+    unsafe_code,
+    reason = "SIMD loads and stores on the node and the uninitialised stack; see SAFETY comments"
+)]
+
+use super::block::{Block, Leaves};
+use super::wide8::{Isa, LEAF, Node8, Ray8, STACK};
+use crate::counters::Counter;
+use crate::primitive::RayQuery;
+use std::arch::x86_64::*;
+use std::mem::MaybeUninit;
+
+/// For every 8-bit mask, the positions of its set bits in increasing order, as 4-bit
+/// fields from the lowest.
+static COMPRESS: [u32; 256] = {
+    let mut table = [0u32; 256];
+    let mut m = 0;
+    while m < 256 {
+        let (mut bit, mut k, mut fields) = (0, 0, 0u32);
+        while bit < 8 {
+            if m >> bit & 1 == 1 {
+                fields |= (bit as u32) << (4 * k);
+                k += 1;
+            }
+            bit += 1;
+        }
+        table[m] = fields;
+        m += 1;
+    }
+    table
+};
+
+/// The lanes of `idx` selected by `mask`, moved to the front in order (AVX2: by table).
+#[target_feature(enable = "avx2")]
+#[inline]
+fn compress_avx2(mask: i32, idx: __m256i) -> __m256i {
+    let shifts = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28);
+    let fields = _mm256_srlv_epi32(_mm256_set1_epi32(COMPRESS[mask as usize & 255] as i32), shifts);
+    _mm256_permutevar8x32_epi32(idx, _mm256_and_si256(fields, _mm256_set1_epi32(15)))
+}
+
+/// The lanes of `idx` selected by `mask`, moved to the front in order (AVX-512 VL).
+#[target_feature(enable = "avx2,avx512f,avx512vl")]
+#[inline]
+fn compress_avx512(mask: i32, idx: __m256i) -> __m256i {
+    _mm256_maskz_compress_epi32(mask as u8, idx)
+}
+
+/// Stamps out one walk per instruction set: the same body, compiled with each set's
+/// features and its compress step.
+macro_rules! walk8 {
+    ($(#[$doc:meta])* $name:ident, $features:literal, $compress:ident) => {
+        $(#[$doc])*
+        #[target_feature(enable = $features)]
+        fn $name<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+            nodes: &[Node8],
+            blocks: &[Block],
+            q: &RayQuery,
+            v: &mut L,
+            c: &mut C,
+        ) {
+            if nodes.is_empty() {
+                return;
+            }
+            let ray = Ray8::new(q);
+            let splat = |x: f32| _mm256_set1_ps(x);
+            let (o, inv, inv_far) = (ray.origin.map(splat), ray.inv.map(splat), ray.inv_far.map(splat));
+            let t_min = _mm256_set1_ps(ray.t_min);
+            let shifts = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28);
+            let mut refs = [MaybeUninit::<u32>::uninit(); STACK];
+            let mut dist = [MaybeUninit::<f32>::uninit(); STACK];
+            let mut sp = 0usize;
+            let mut current = 0u32;
+            loop {
+                if current & LEAF != 0 {
+                    if v.leaf(blocks, (current & !LEAF) as usize, q, c) {
+                        return;
+                    }
+                } else {
+                    c.node();
+                    let n = &nodes[current as usize];
+                    // SAFETY: k is one of `ray.near` or `ray.far`, all below 6 (`Ray8::new`), so
+                    // the row is inside the node; each row is 32 bytes at a 32-byte boundary of
+                    // the 64-byte aligned node, as `_mm256_load_ps` requires. (Unchecked: the
+                    // six bounds checks were a fifth of the walk's branches.)
+                    let row = |k: usize| unsafe { _mm256_load_ps(n.bounds.as_ptr().add(k).cast()) };
+                    let slab = |k: usize, a: usize, s: &[__m256; 3]| _mm256_mul_ps(_mm256_sub_ps(row(k), o[a]), s[a]);
+                    // As in the scalar slab test, the accumulated bound is the second
+                    // operand of max and min, so a NaN lane (0·∞) leaves it unchanged.
+                    let t_near = _mm256_max_ps(
+                        slab(ray.near[0], 0, &inv),
+                        _mm256_max_ps(slab(ray.near[1], 1, &inv), _mm256_max_ps(slab(ray.near[2], 2, &inv), t_min)),
+                    );
+                    let t_far = _mm256_min_ps(
+                        slab(ray.far[0], 0, &inv_far),
+                        _mm256_min_ps(
+                            slab(ray.far[1], 1, &inv_far),
+                            _mm256_min_ps(slab(ray.far[2], 2, &inv_far), _mm256_set1_ps(v.t_max())),
+                        ),
+                    );
+                    let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(t_near, t_far);
+                    if _mm256_movemask_ps(hit) != 0 {
+                        let order = if ORDERED { n.order[ray.octant] } else { 0x7654_3210 };
+                        let perm =
+                            _mm256_and_si256(_mm256_srlv_epi32(_mm256_set1_epi32(order as i32), shifts), _mm256_set1_epi32(15));
+                        let mask = _mm256_movemask_ps(_mm256_permutevar8x32_ps(hit, perm));
+                        let idx = $compress(mask, perm);
+                        // SAFETY: `child` is 32 bytes at a 32-byte boundary of the node.
+                        let child = unsafe { _mm256_load_si256(n.child.as_ptr().cast()) };
+                        debug_assert!(sp + 8 <= STACK);
+                        // SAFETY: sp + 8 ≤ STACK: a node adds at most 7 entries, and the stack
+                        // holds at most 7 per level of the path from the root, whose length
+                        // the builder bounds by MAX_DEPTH (see `STACK`).
+                        unsafe {
+                            _mm256_storeu_si256(refs.as_mut_ptr().add(sp).cast(), _mm256_permutevar8x32_epi32(child, idx));
+                            if ORDERED {
+                                _mm256_storeu_ps(dist.as_mut_ptr().add(sp).cast(), _mm256_permutevar8x32_ps(t_near, idx));
+                            }
+                        }
+                        // The nearest hit child is the last in the order: visit it now, leave
+                        // the others on the stack.
+                        let last = 31 - mask.leading_zeros();
+                        current = n.child[(order >> (4 * last) & 7) as usize];
+                        sp += mask.count_ones() as usize - 1;
+                        continue;
+                    }
+                }
+                loop {
+                    if sp == 0 {
+                        return;
+                    }
+                    sp -= 1;
+                    // SAFETY: entries below sp were written by the stores above (sp only grows
+                    // by the number of lanes just stored, less the one visited at once).
+                    let (r, t) = unsafe { (refs[sp].assume_init(), if ORDERED { dist[sp].assume_init() } else { 0.0 }) };
+                    if !ORDERED || t <= v.t_max() {
+                        current = r;
+                        break;
+                    }
+                }
+            }
+        }
+    };
+}
+
+walk8!(
+    /// The AVX2 walk.
+    walk_avx2,
+    "avx2,popcnt",
+    compress_avx2
+);
+walk8!(
+    /// The AVX-512 walk.
+    walk_avx512,
+    "avx2,popcnt,avx512f,avx512vl",
+    compress_avx512
+);
+
+/// The walk an 8-wide tree uses, decided once when it is built. Only [`Kernel::new`]
+/// makes one, after checking that the CPU runs it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct Kernel(Isa);
+
+impl Kernel {
+    /// The kernel for `isa` (resolved: `Auto` picks the best), or the portable one when
+    /// this CPU lacks the instructions.
+    pub(super) fn new(isa: Isa) -> Self {
+        let isa = isa.resolve();
+        let runs = isa.available() && (isa == Isa::Portable || std::is_x86_feature_detected!("popcnt"));
+        Self(if runs { isa } else { Isa::Portable })
+    }
+
+    /// The instruction set in use.
+    pub(super) fn isa(self) -> Isa {
+        self.0
+    }
+
+    /// Walks the tree (see `wide8::walk` for what `ORDERED` means).
+    #[inline(always)]
+    pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+        self,
+        nodes: &[Node8],
+        blocks: &[Block],
+        q: &RayQuery,
+        v: &mut L,
+        c: &mut C,
+    ) {
+        match self.0 {
+            // SAFETY: `Kernel::new` chose this set only where the CPU has AVX2 and POPCNT.
+            Isa::Avx2 => unsafe { walk_avx2::<C, L, ORDERED>(nodes, blocks, q, v, c) },
+            // SAFETY: likewise for AVX-512 F and VL, AVX2 and POPCNT.
+            Isa::Avx512 => unsafe { walk_avx512::<C, L, ORDERED>(nodes, blocks, q, v, c) },
+            Isa::Auto | Isa::Portable => super::wide8::walk::<C, L, ORDERED>(nodes, blocks, q, v, c),
+        }
+    }
+}
