@@ -1,12 +1,15 @@
 //! Each structure's queries on the teapot, and the same queries with traversal counters,
-//! which must cost nothing when not asked for (the plain queries pass a zero-sized counter).
+//! which must cost nothing when not asked for (the plain queries pass a zero-sized counter);
+//! the BVH's layouts and instruction sets side by side; and one wide node's box test.
 #![allow(missing_docs, reason = "criterion's macros")]
 #![allow(clippy::unwrap_used, reason = "benchmark set-up")]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::sync::Arc;
-use whitted_accel::{AccelKind, BuildParams, PrimitiveSet, TraversalCounters, build};
+use whitted_accel::{
+    Accel, AccelKind, BuildParams, Bvh, BvhLayout, BvhParams, Isa, PrimitiveSet, TraversalCounters, build,
+};
 use whitted_geom::{Ray, Vec3};
 
 #[path = "../tests/common/mod.rs"]
@@ -63,5 +66,66 @@ fn traversal(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, traversal);
+/// The BVH's layouts and, for the 8-wide one, every instruction set this CPU runs: both
+/// queries on the same rays.
+fn bvh_layouts(c: &mut Criterion) {
+    let prims = Arc::new(teapot());
+    let rays = rays(4096);
+    let mut g = c.benchmark_group("bvh_layouts");
+    g.throughput(Throughput::Elements(rays.len() as u64));
+    let mut layouts = vec![
+        ("binary".to_string(), BvhLayout::Binary, Isa::Auto),
+        ("wide4".into(), BvhLayout::Wide4, Isa::Auto),
+    ];
+    layouts
+        .extend(Isa::supported().into_iter().map(|i| (format!("wide8_{}", i.name()), BvhLayout::Wide8, i)));
+    for (name, layout, isa) in layouts {
+        let bvh = Bvh::new(prims.clone(), &BvhParams { layout, isa, ..BvhParams::default() });
+        g.bench_function(format!("{name}_closest"), |b| {
+            b.iter(|| rays.iter().filter(|r| bvh.closest_hit(black_box(r)).is_some()).count())
+        });
+        g.bench_function(format!("{name}_occluded"), |b| {
+            b.iter(|| rays.iter().filter(|r| bvh.occluded(black_box(r))).count())
+        });
+    }
+    g.finish();
+}
+
+/// One wide node's box test in isolation: 8 small triangles on a 2×2×2 lattice give a
+/// root whose children are all leaves, and rays through the gap between them hit the
+/// root's box but none of its children, so each query is the ray set-up and one node test
+/// (two for the 4-wide tree).
+fn node_test(c: &mut Criterion) {
+    let mut p = PrimitiveSet::default();
+    let mut verts = Vec::new();
+    let mut faces = Vec::new();
+    for i in 0..8u32 {
+        let at = Vec3::new((i % 2) as f32, (i / 2 % 2) as f32, (i / 4) as f32) * 2.0;
+        verts.extend([at, at + Vec3::new(0.5, 0.0, 0.0), at + Vec3::new(0.0, 0.5, 0.5)]);
+        faces.push([3 * i, 3 * i + 1, 3 * i + 2]);
+    }
+    p.add_mesh(&verts, &faces).unwrap();
+    let prims = Arc::new(p);
+    // Along z through x = y = 1 + 2k: between the lattice's columns.
+    let rays: Vec<Ray> = (0..1024)
+        .map(|i| {
+            Ray::new(Vec3::new(1.0 + 2.0 * (i % 3) as f32, 1.0 + 2.0 * (i / 3 % 3) as f32, -5.0), Vec3::Z)
+        })
+        .collect();
+    let mut g = c.benchmark_group("bvh_node_test");
+    g.throughput(Throughput::Elements(rays.len() as u64));
+    let mut layouts = vec![("wide4".to_string(), BvhLayout::Wide4, Isa::Auto)];
+    layouts
+        .extend(Isa::supported().into_iter().map(|i| (format!("wide8_{}", i.name()), BvhLayout::Wide8, i)));
+    for (name, layout, isa) in layouts {
+        let bvh = Bvh::new(prims.clone(), &BvhParams { layout, isa, leaf_size: 1, ..BvhParams::default() });
+        assert!(rays.iter().all(|r| bvh.closest_hit(r).is_none()), "the rays pass between the triangles");
+        g.bench_function(name, |b| {
+            b.iter(|| rays.iter().filter(|r| bvh.closest_hit(black_box(r)).is_some()).count())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, traversal, bvh_layouts, node_test);
 criterion_main!(benches);

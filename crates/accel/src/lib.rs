@@ -257,6 +257,8 @@ impl BuildParams {
             "bvh.t_trav" => self.bvh.t_trav = float(0.0)?,
             "bvh.t_isect" => self.bvh.t_isect = float(1e-6)?,
             "bvh.leaf_size" => self.bvh.leaf_size = int(1, 1 << 20)?,
+            "bvh.block" => self.bvh.block = int(1, 64)?,
+            "bvh.all_axes" => self.bvh.all_axes = value.parse::<bool>().map_err(|_| bad())?,
             "kdtree.t_trav" => self.kdtree.t_trav = float(0.0)?,
             "kdtree.t_isect" => self.kdtree.t_isect = float(1e-6)?,
             "kdtree.empty_bonus" => {

@@ -28,6 +28,12 @@ pub struct AccelStats {
 }
 
 impl AccelStats {
+    /// Bytes the structure holds per primitive of the set it was built over.
+    #[must_use]
+    pub fn bytes_per_primitive(&self) -> f64 {
+        if self.primitives == 0 { 0.0 } else { self.memory_bytes as f64 / self.primitives as f64 }
+    }
+
     /// The mean number of primitives per leaf.
     #[must_use]
     pub fn mean_leaf_primitives(&self) -> f64 {

@@ -48,6 +48,10 @@ pub struct RenderArgs {
     /// The deepest chain of reflection and refraction rays.
     #[arg(long, value_name = "N")]
     pub max_depth: Option<u32>,
+    /// Shadow rays per shading point for every area light (1 to 4096), overriding the
+    /// scene's counts: for previews and for comparisons at equal work.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub light_samples: Option<u32>,
     /// Render only the pixels [X0, X1) × [Y0, Y1) of the full image.
     #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_crop)]
     pub crop: Option<CropWindow>,

@@ -55,6 +55,7 @@ pub struct AccelResult {
     pub accel: &'static str,
     pub build_seconds: f64,
     pub memory_bytes: usize,
+    pub bytes_per_primitive: f64,
     pub sah_cost: f64,
     pub nodes: usize,
     pub leaves: usize,
@@ -202,8 +203,8 @@ pub fn run_bench(a: &BenchArgs) -> Result<()> {
     );
     println!();
     println!(
-        "{:<8} {:>10} {:>11} {:>10} {:>9} {:>6} {:>10}",
-        "accel", "build ms", "memory MiB", "SAH cost", "nodes", "depth", "refs"
+        "{:<8} {:>10} {:>11} {:>7} {:>10} {:>9} {:>6} {:>10}",
+        "accel", "build ms", "memory MiB", "B/prim", "SAH cost", "nodes", "depth", "refs"
     );
     let mut results = Vec::new();
     let mut built: Vec<(AccelKind, Box<dyn Accel>)> = Vec::with_capacity(kinds.len());
@@ -211,10 +212,11 @@ pub fn run_bench(a: &BenchArgs) -> Result<()> {
         let accel = all.install(|| build(kind, scene.primitives().clone(), &params));
         let s = accel.stats();
         println!(
-            "{:<8} {:>10.2} {:>11.2} {:>10.2} {:>9} {:>6} {:>10}",
+            "{:<8} {:>10.2} {:>11.2} {:>7.1} {:>10.2} {:>9} {:>6} {:>10}",
             kind.name(),
             s.build_time.as_secs_f64() * 1e3,
             s.memory_bytes as f64 / (1 << 20) as f64,
+            s.bytes_per_primitive(),
             s.sah_cost,
             s.nodes,
             s.depth,
@@ -273,6 +275,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<()> {
             accel: kind.name(),
             build_seconds: s.build_time.as_secs_f64(),
             memory_bytes: s.memory_bytes,
+            bytes_per_primitive: s.bytes_per_primitive(),
             sah_cost: s.sah_cost,
             nodes: s.nodes,
             leaves: s.leaves,

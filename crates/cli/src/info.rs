@@ -39,7 +39,7 @@ pub fn run(a: &InfoArgs) -> Result<()> {
     let pool = pool(a.threads)?;
     println!();
     println!(
-        "{:<8} {:>10} {:>9} {:>8} {:>6} {:>9} {:>9} {:>9} {:>11} {:>10} {:>8}",
+        "{:<8} {:>10} {:>9} {:>8} {:>6} {:>9} {:>9} {:>9} {:>11} {:>7} {:>10} {:>8}",
         "accel",
         "build ms",
         "nodes",
@@ -49,6 +49,7 @@ pub fn run(a: &InfoArgs) -> Result<()> {
         "mean/leaf",
         "max/leaf",
         "memory KiB",
+        "B/prim",
         "SAH cost",
         "dropped"
     );
@@ -56,7 +57,7 @@ pub fn run(a: &InfoArgs) -> Result<()> {
         let accel = pool.install(|| build(kind, prims.clone(), &params));
         let s = accel.stats();
         println!(
-            "{:<8} {:>10.3} {:>9} {:>8} {:>6} {:>9} {:>9.2} {:>9} {:>11.1} {:>10.2} {:>8}",
+            "{:<8} {:>10.3} {:>9} {:>8} {:>6} {:>9} {:>9.2} {:>9} {:>11.1} {:>7.1} {:>10.2} {:>8}",
             kind.name(),
             s.build_time.as_secs_f64() * 1e3,
             s.nodes,
@@ -66,6 +67,7 @@ pub fn run(a: &InfoArgs) -> Result<()> {
             s.mean_leaf_primitives(),
             s.max_leaf_primitives,
             s.memory_bytes as f64 / 1024.0,
+            s.bytes_per_primitive(),
             s.sah_cost,
             s.dropped_primitives
         );

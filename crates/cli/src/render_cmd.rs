@@ -24,6 +24,9 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     if let Some(d) = a.max_depth {
         b.settings.max_depth = d;
     }
+    if let Some(n) = a.light_samples {
+        b.set_light_samples(n)?;
+    }
     if let Some(k) = a.accel {
         b.settings.accel = k;
     }

@@ -161,19 +161,18 @@ impl WatertightRay {
     #[must_use]
     pub fn new(ray: &Ray) -> Self {
         let a = ray.dir.abs();
-        // kz: the dimension where the direction is largest.
-        let kz = if a.x >= a.y && a.x >= a.z {
-            0
-        } else if a.y >= a.z {
-            1
-        } else {
-            2
-        };
+        // kz: the dimension where the direction is largest (x on a tie with y or z, then
+        // y), chosen without branches: they depend on the ray and mispredicted about once
+        // a ray (callgrind --branch-sim, incoherent rays).
+        let not_x = usize::from(!(a.x >= a.y) | !(a.x >= a.z));
+        let kz = not_x * (1 + usize::from(!(a.y >= a.z)));
         let kx = if kz == 2 { 0 } else { kz + 1 };
         let ky = if kx == 2 { 0 } else { kx + 1 };
-        let dz = ray.dir[kz];
+        // Components by array index: `Vec3`'s run-time index is a `match`.
+        let d = ray.dir.to_array();
+        let dz = d[kz];
         let t_min = if ray.is_valid() { ray.t_min } else { f32::NAN };
-        Self { origin: ray.origin, kz, sx: ray.dir[kx] / dz, sy: ray.dir[ky] / dz, sz: 1.0 / dz, t_min }
+        Self { origin: ray.origin, kz, sx: d[kx] / dz, sy: d[ky] / dz, sz: 1.0 / dz, t_min }
     }
 
     /// The watertight test (Woop et al. 2013, fig. 5): translate the vertices to the ray

@@ -154,7 +154,15 @@ impl Light {
         }
     }
 
-    /// Shadow rays per shading point: 1 for point, directional and spot lights.
+    /// Sets an area light's shadow-ray count (point, directional and spot lights have one
+    /// sample and keep it); `Light::validate` checks the count as it checks a scene's.
+    pub fn set_sample_count(&mut self, n: u32) {
+        if let Self::Rect { samples, .. } | Self::Sphere { samples, .. } = self {
+            *samples = n;
+        }
+    }
+
+    /// The shadow rays per shading point: the area lights' sample count, 1 for the others.
     #[must_use]
     pub fn sample_count(&self) -> u32 {
         match self {

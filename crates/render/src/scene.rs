@@ -329,6 +329,21 @@ impl SceneBuilder {
         Ok(())
     }
 
+    /// Gives every area light `n` shadow rays per shading point, whatever the scene said
+    /// (for previews, and for comparisons at equal work).
+    ///
+    /// # Errors
+    /// `n` outside 1 ..= 4096; the lights are left as they were.
+    pub fn set_light_samples(&mut self, n: u32) -> Result<(), SceneError> {
+        for light in &mut self.lights {
+            let mut l = light.clone();
+            l.set_sample_count(n);
+            l.validate()?;
+            *light = l;
+        }
+        Ok(())
+    }
+
     /// Validates everything and builds the primitive set: the triangles of all meshes in
     /// the order they were added, then the spheres.
     ///

@@ -27,7 +27,13 @@ impl BinMapping {
     /// when all centroids coincide on that axis (no split can separate them).
     #[must_use]
     pub fn new(centroid_bounds: &Aabb, bins: usize) -> Option<Self> {
-        let axis = centroid_bounds.largest_axis();
+        Self::on_axis(centroid_bounds, bins, centroid_bounds.largest_axis())
+    }
+
+    /// The mapping over `centroid_bounds` along `axis`, or `None` when all centroids
+    /// coincide on it.
+    #[must_use]
+    pub fn on_axis(centroid_bounds: &Aabb, bins: usize, axis: usize) -> Option<Self> {
         let extent = centroid_bounds.max[axis] - centroid_bounds.min[axis];
         if !extent.is_finite() || extent <= 0.0 {
             return None;
@@ -60,6 +66,25 @@ impl Default for BinInfo {
     }
 }
 
+/// The costs the SAH weighs: a node visit, a leaf block's test, and how many primitives a
+/// block holds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SahCosts {
+    /// The cost of visiting a node, relative to `t_isect`.
+    pub t_trav: f32,
+    /// The cost of testing one block of primitives.
+    pub t_isect: f32,
+    /// Primitives per block (1: the cost is per primitive).
+    pub block: u32,
+}
+
+/// ⌈n / block⌉ as a float: the blocks n primitives fill.
+#[inline]
+#[must_use]
+pub fn blocks(n: u32, block: u32) -> f32 {
+    n.div_ceil(block.max(1)) as f32
+}
+
 /// The split chosen: bins 0 ..= `last_left_bin` go left.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BestSplit {
@@ -89,11 +114,14 @@ impl BinInfo {
 
     /// The cheapest of the `bins − 1` splits between bins under the surface area
     /// heuristic (MacDonald & Booth 1990; Wald 2007, eq. 2):
-    /// c(A, B) = t_trav + S(A)/S(C)·N_A·t_isect + S(B)/S(C)·N_B·t_isect,
-    /// with C the node (of surface area `node_area`). `None` when every split leaves a
-    /// side empty.
+    /// c(A, B) = t_trav + S(A)/S(C)·B(N_A)·t_isect + S(B)/S(C)·B(N_B)·t_isect,
+    /// with C the node (of surface area `node_area`) and B(n) = ⌈n / block⌉ the leaf
+    /// blocks n primitives fill (a leaf tests `block` primitives at once, so that is what
+    /// it costs: Wald et al. 2014, "Embree", §4.3; `block` = 1 is the classic SAH).
+    /// `None` when every split leaves a side empty.
     #[must_use]
-    pub fn best_split(&self, bins: usize, node_area: f32, t_trav: f32, t_isect: f32) -> Option<BestSplit> {
+    pub fn best_split(&self, bins: usize, node_area: f32, costs: &SahCosts) -> Option<BestSplit> {
+        let SahCosts { t_trav, t_isect, block } = *costs;
         // Sweep from the right: area and count of bins i.. .
         let mut right_area = [0.0f32; MAX_BINS];
         let mut right_count = [0u32; MAX_BINS];
@@ -114,7 +142,8 @@ impl BinInfo {
             if n == 0 || nr == 0 {
                 continue;
             }
-            let cost = t_trav + (b.surface_area() * n as f32 + ar * nr as f32) * inv_area * t_isect;
+            let cost =
+                t_trav + (b.surface_area() * blocks(n, block) + ar * blocks(nr, block)) * inv_area * t_isect;
             if best.is_none_or(|s| cost < s.cost) {
                 best = Some(BestSplit { cost, last_left_bin: i });
             }
@@ -149,7 +178,8 @@ mod tests {
             info.add(15, &Aabb::new(Vec3::new(10.0 + x, 0.0, 0.0), Vec3::new(11.0 + x, 1.0, 1.0)));
         }
         let node = Aabb::new(Vec3::ZERO, Vec3::new(11.3, 1.0, 1.0));
-        let s = info.best_split(16, node.surface_area(), 0.125, 1.0).unwrap();
+        let costs = SahCosts { t_trav: 0.125, t_isect: 1.0, block: 1 };
+        let s = info.best_split(16, node.surface_area(), &costs).unwrap();
         // Every boundary between the clusters costs the same; the first is kept.
         assert_eq!(s.last_left_bin, 0);
         let side = Aabb::new(Vec3::ZERO, Vec3::new(1.3, 1.0, 1.0)).surface_area();
@@ -157,6 +187,15 @@ mod tests {
         assert!((s.cost - expected).abs() < 1e-5, "{} vs {expected}", s.cost);
         // Merging two halves gives the same answer.
         let merged = BinInfo::default().merge(&info);
-        assert_eq!(merged.best_split(16, node.surface_area(), 0.125, 1.0), Some(s));
+        assert_eq!(merged.best_split(16, node.surface_area(), &costs), Some(s));
+        // Per block of 4, both sides of four cost one block each.
+        let per_block = SahCosts { block: 4, ..costs };
+        let b = info.best_split(16, node.surface_area(), &per_block).unwrap();
+        let expected = 0.125 + 2.0 * side / node.surface_area();
+        assert!((b.cost - expected).abs() < 1e-5, "{} vs {expected}", b.cost);
+        assert_eq!(
+            (blocks(0, 4), blocks(1, 4), blocks(4, 4), blocks(5, 4), blocks(5, 1)),
+            (0.0, 1.0, 1.0, 2.0, 5.0)
+        );
     }
 }

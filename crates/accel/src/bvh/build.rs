@@ -1,7 +1,7 @@
 //! Top-down BVH construction: binned SAH (the default), middle or equal-count splits, in
 //! parallel over the upper levels, then flattened depth-first.
 
-use super::binning::{BinInfo, BinMapping};
+use super::binning::{BinInfo, BinMapping, SahCosts, blocks};
 use super::node::BvhNode;
 use super::{BvhParams, BvhSplit, MAX_DEPTH};
 use whitted_geom::{Aabb, Vec3};
@@ -56,9 +56,27 @@ fn equal_counts(prims: &mut [BuildPrim], axis: usize) -> usize {
 fn split_cost(prims: &[BuildPrim], mid: usize, node_area: f32, p: &BvhParams) -> f32 {
     let (l, _) = bounds_of(&prims[..mid]);
     let (r, _) = bounds_of(&prims[mid..]);
-    p.t_trav
-        + (l.surface_area() * mid as f32 + r.surface_area() * (prims.len() - mid) as f32) / node_area
-            * p.t_isect
+    let b = |n: usize| blocks(n as u32, p.block as u32);
+    p.t_trav + (l.surface_area() * b(mid) + r.surface_area() * b(prims.len() - mid)) / node_area * p.t_isect
+}
+
+/// The best binned SAH split over every axis on which the centroids spread (Wald 2007
+/// bins one axis; Embree bins all three, which finds better splits for the same bins),
+/// as (mapping, split).
+fn best_binned(
+    prims: &[BuildPrim],
+    centroid_bounds: &Aabb,
+    area: f32,
+    p: &BvhParams,
+) -> Option<(BinMapping, f32, usize)> {
+    let costs = SahCosts { t_trav: p.t_trav, t_isect: p.t_isect, block: p.block as u32 };
+    let axes: &[usize] = if p.all_axes { &[0, 1, 2] } else { &[centroid_bounds.largest_axis()] };
+    axes.iter()
+        .filter_map(|&axis| BinMapping::on_axis(centroid_bounds, p.bins, axis))
+        .filter_map(|m| {
+            bin_prims(prims, &m).best_split(m.bins, area, &costs).map(|b| (m, b.cost, b.last_left_bin))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
 }
 
 fn bin_prims(prims: &[BuildPrim], mapping: &BinMapping) -> BinInfo {
@@ -90,12 +108,11 @@ fn choose_split(
     let mapping = BinMapping::new(centroid_bounds, p.bins)?;
     let axis = mapping.axis;
     let area = bounds.surface_area();
-    let leaf_cost = n as f32 * p.t_isect;
-    let (mid, cost) = match p.split {
+    let leaf_cost = blocks(n as u32, p.block as u32) * p.t_isect;
+    let (axis, mid, cost) = match p.split {
         BvhSplit::Sah => {
-            let best = bin_prims(prims, &mapping).best_split(mapping.bins, area, p.t_trav, p.t_isect)?;
-            let mid = partition(prims, |q| mapping.bin(q.centroid) <= best.last_left_bin);
-            (mid, best.cost)
+            let (m, cost, last_left) = best_binned(prims, centroid_bounds, area, p)?;
+            (m.axis, partition(prims, |q| m.bin(q.centroid) <= last_left), cost)
         }
         BvhSplit::Middle => {
             let centre = centroid_bounds.centroid()[axis];
@@ -103,11 +120,11 @@ fn choose_split(
             if mid == 0 || mid == n {
                 mid = equal_counts(prims, axis);
             }
-            (mid, split_cost(prims, mid, area, p))
+            (axis, mid, split_cost(prims, mid, area, p))
         }
         BvhSplit::EqualCounts => {
             let mid = equal_counts(prims, axis);
-            (mid, split_cost(prims, mid, area, p))
+            (axis, mid, split_cost(prims, mid, area, p))
         }
     };
     if mid == 0 || mid == n {

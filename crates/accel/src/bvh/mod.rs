@@ -106,6 +106,10 @@ pub struct BvhParams {
     pub t_isect: f32,
     /// Nodes with at most this many primitives are always leaves.
     pub leaf_size: usize,
+    /// Primitives a leaf tests at once: the SAH charges a leaf ⌈n / block⌉ tests.
+    pub block: usize,
+    /// Bin on all three axes (or only on the centroids' longest).
+    pub all_axes: bool,
     /// The layout queries walk.
     pub layout: BvhLayout,
     /// The instruction set of the 8-wide walks.
@@ -113,10 +117,11 @@ pub struct BvhParams {
 }
 
 impl Default for BvhParams {
-    /// Binned SAH with t_trav = 0.125 and t_isect = 1 (the mission's costs), 16 bins, and
-    /// nodes of up to 4 primitives kept as leaves, in the 4-wide layout. The leaf size of 4
-    /// matches the 4-triangle SIMD leaf test; `docs/accel.md` gives the measurements behind
-    /// it and the bin count.
+    /// Binned SAH on all three axes with t_trav = 0.125 and t_isect = 1 per block of 4
+    /// primitives (the mission's costs, charged per leaf block), 16 bins, and nodes of up
+    /// to 4 primitives kept as leaves, in the 8-wide layout with the best instruction set
+    /// the CPU has. The leaf size and block of 4 match the 4-triangle SIMD leaf test;
+    /// `docs/accel.md` gives the measurements behind each choice.
     fn default() -> Self {
         Self {
             split: BvhSplit::Sah,
@@ -124,6 +129,8 @@ impl Default for BvhParams {
             t_trav: 0.125,
             t_isect: 1.0,
             leaf_size: 4,
+            block: 4,
+            all_axes: true,
             layout: BvhLayout::Wide8,
             isa: Isa::Auto,
         }
