@@ -2,7 +2,7 @@
 //! instead of radiance.
 
 use crate::error::SceneError;
-use crate::film::CropWindow;
+use crate::film::{CropWindow, FilterSampler};
 use crate::integrator::{CountedQueries, RayCounts, Whitted};
 use crate::sampling::{Rng, stratified};
 use crate::scene::Scene;
@@ -122,12 +122,13 @@ pub fn render_aov(
             let film = scene.film;
             let spp = film.samples_per_pixel;
             let seed = scene.settings.seed;
+            let filter = FilterSampler::new(film.filter);
             let (v, c) = render_tiles(window, ts, progress, |x, y, counts| {
                 let mut q = CountedQueries::default();
                 for s in 0..spp {
                     let mut rng = Rng::for_pixel_sample(x, y, s, seed);
                     let u = stratified(s, spp, rng.next_vec2());
-                    let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + film.filter.sample_offset(u);
+                    let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(u);
                     let ray = scene.camera.generate_ray(p, w, h);
                     let _ = integrator.radiance_with(&ray, &mut rng, counts, &mut q);
                 }

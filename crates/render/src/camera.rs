@@ -36,6 +36,16 @@ pub struct Camera {
     /// The screen window [x_min, x_max, y_min, y_max], or `None` for the shorter axis
     /// spanning [−1, 1] (pbrt's `screenwindow`).
     screen: Option<[f32; 4]>,
+    /// tan(fov / 2) of a perspective projection, computed once rather than per ray.
+    tan_half: f32,
+}
+
+/// tan(fov / 2) of a perspective projection (0 for an orthographic one).
+fn tan_half(projection: Projection) -> f32 {
+    match projection {
+        Projection::Perspective { fov_degrees } => (0.5 * fov_degrees).to_radians().tan(),
+        Projection::Orthographic { .. } => 0.0,
+    }
 }
 
 impl Camera {
@@ -65,7 +75,15 @@ impl Camera {
             }
             _ => {}
         }
-        Ok(Self { eye, forward, right, up: right.cross(forward), projection, screen: None })
+        Ok(Self {
+            eye,
+            forward,
+            right,
+            up: right.cross(forward),
+            projection,
+            screen: None,
+            tan_half: tan_half(projection),
+        })
     }
 
     /// A camera with an explicit frame: image x grows along `right` and image y (up) along
@@ -91,7 +109,7 @@ impl Camera {
         let up = (up - forward * up.dot(forward) - right * up.dot(right))
             .try_normalize()
             .ok_or_else(|| SceneError::Camera("the camera's up vector is degenerate".into()))?;
-        Ok(Self { eye, forward, right, up, projection, screen: None })
+        Ok(Self { eye, forward, right, up, projection, screen: None, tan_half: tan_half(projection) })
     }
 
     /// Sets the screen window [x_min, x_max, y_min, y_max] that the image spans (in units
@@ -155,8 +173,8 @@ impl Camera {
             Some([x0, x1, y0, y1]) => (x0 + (x1 - x0) * film.x / w, y1 - (y1 - y0) * film.y / h),
         };
         match self.projection {
-            Projection::Perspective { fov_degrees } => {
-                let tan_half = (0.5 * fov_degrees).to_radians().tan();
+            Projection::Perspective { .. } => {
+                let tan_half = self.tan_half;
                 let dir = self.forward + self.right * (sx * tan_half) + self.up * (sy * tan_half);
                 Ray::new(self.eye, dir.normalize())
             }

@@ -85,6 +85,55 @@ impl Filter {
     }
 }
 
+/// Intervals of the tabulated inverse CDF of a Gaussian filter (32 KiB): linear
+/// interpolation between its 8193 exact values places a sample within 2e-4 pixels of the
+/// exact inversion (1.3e-4 measured, in the tails, where the f32 inversion itself is no
+/// more precise than that; the test below measures it).
+const FILTER_TABLE: usize = 8192;
+
+/// A filter prepared for sampling once per render: the Gaussian's inverse CDF is
+/// tabulated from the exact inversion and interpolated, instead of an `erf` and an
+/// `erf⁻¹` per sample and axis (pbrt-v4 §8.8.2 tabulates its filters for sampling the
+/// same way). The table depends only on the filter, so every thread, tile and machine
+/// draws the same offsets.
+#[derive(Clone, Debug)]
+pub struct FilterSampler {
+    filter: Filter,
+    /// x(u) at u = i / FILTER_TABLE, for i = 0 ..= FILTER_TABLE (empty for a box filter).
+    inverse_cdf: Vec<f32>,
+}
+
+impl FilterSampler {
+    /// The sampler of `filter`.
+    #[must_use]
+    pub fn new(filter: Filter) -> Self {
+        let inverse_cdf = match filter {
+            Filter::Box { .. } => Vec::new(),
+            Filter::Gaussian { .. } => (0..=FILTER_TABLE)
+                .map(|i| filter.sample_offset(Vec2::splat(i as f32 / FILTER_TABLE as f32)).x)
+                .collect(),
+        };
+        Self { filter, inverse_cdf }
+    }
+
+    /// [`Filter::sample_offset`], from the table.
+    #[inline]
+    #[must_use]
+    pub fn sample_offset(&self, u: Vec2) -> Vec2 {
+        if self.inverse_cdf.is_empty() {
+            return self.filter.sample_offset(u);
+        }
+        let axis = |u: f32| {
+            let t = u.clamp(0.0, 1.0) * FILTER_TABLE as f32;
+            let i = (t as usize).min(FILTER_TABLE - 1);
+            let f = t - i as f32;
+            let (a, b) = (self.inverse_cdf[i], self.inverse_cdf[i + 1]);
+            a + (b - a) * f
+        };
+        Vec2::new(axis(u.x), axis(u.y))
+    }
+}
+
 /// A rectangle of pixels [x0, x1) × [y0, y1) of the full image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CropWindow {
@@ -260,6 +309,25 @@ mod tests {
         f.check_crop(&CropWindow { x0: 2, y0: 0, x1: 10, y1: 8 }).unwrap();
         assert!(f.check_crop(&CropWindow { x0: 2, y0: 0, x1: 11, y1: 8 }).is_err());
         assert!(f.check_crop(&CropWindow { x0: 2, y0: 3, x1: 2, y1: 8 }).is_err());
+    }
+
+    #[test]
+    fn the_table_samples_the_gaussian_as_the_exact_inversion_does() {
+        let f = Filter::Gaussian { radius: 1.5, sigma: 0.5 };
+        let table = FilterSampler::new(f);
+        let mut worst = 0.0f32;
+        for i in 0..10_000 {
+            let u = Vec2::new((i as f32 + 0.37) / 10_000.0, 1.0 - (i as f32 + 0.61) / 10_000.0);
+            worst = worst.max((table.sample_offset(u) - f.sample_offset(u)).abs().max_element());
+        }
+        assert!(worst < 2e-4, "{worst}");
+        assert!(worst > 0.0, "the table is used");
+        assert_eq!(table.sample_offset(Vec2::ZERO), f.sample_offset(Vec2::ZERO));
+        let b = Filter::Box { radius: 0.5 };
+        assert_eq!(
+            FilterSampler::new(b).sample_offset(Vec2::new(0.25, 0.75)),
+            b.sample_offset(Vec2::new(0.25, 0.75))
+        );
     }
 
     #[test]

@@ -42,7 +42,7 @@ pub mod tiles;
 pub use aov::{Aov, AovData, AovImage, render_aov};
 pub use camera::{Camera, Projection};
 pub use error::SceneError;
-pub use film::{CropWindow, Film, FilmSettings, Filter};
+pub use film::{CropWindow, Film, FilmSettings, Filter, FilterSampler};
 pub use integrator::{CountedQueries, PlainQueries, Queries, RayCounts, Whitted};
 pub use light::Light;
 pub use material::{Dielectric, Material, MaterialId, MirrorFresnel};

@@ -6,7 +6,7 @@
 //! bit-identical for every thread count, tile size and crop.
 
 use crate::error::SceneError;
-use crate::film::{CropWindow, Film};
+use crate::film::{CropWindow, Film, FilterSampler};
 use crate::integrator::{RayCounts, Whitted};
 use crate::sampling::{Rng, stratified};
 use crate::scene::Scene;
@@ -139,6 +139,7 @@ pub fn render(
     let start = Instant::now();
     let integrator = Whitted::new(scene, accel);
     let film_settings = scene.film;
+    let filter = FilterSampler::new(film_settings.filter);
     let spp = film_settings.samples_per_pixel;
     let seed = scene.settings.seed;
     let non_finite = AtomicU64::new(0);
@@ -147,8 +148,7 @@ pub fn render(
         for s in 0..spp {
             let mut rng = Rng::for_pixel_sample(x, y, s, seed);
             let u = stratified(s, spp, rng.next_vec2());
-            let film_point =
-                Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + film_settings.filter.sample_offset(u);
+            let film_point = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(u);
             let ray = scene.camera.generate_ray(film_point, film_settings.width, film_settings.height);
             let l = integrator.radiance(&ray, &mut rng, counts);
             if l.is_finite() {
