@@ -117,11 +117,13 @@ pub struct BvhParams {
 }
 
 impl Default for BvhParams {
-    /// Binned SAH on all three axes with t_trav = 0.125 and t_isect = 1 per block of 4
-    /// primitives (the mission's costs, charged per leaf block), 16 bins, and nodes of up
-    /// to 4 primitives kept as leaves, in the 8-wide layout with the best instruction set
-    /// the CPU has. The leaf size and block of 4 match the 4-triangle SIMD leaf test;
-    /// `docs/accel.md` gives the measurements behind each choice.
+    /// Binned SAH along the centroids' longest axis with t_trav = 0.125 and t_isect = 1
+    /// per block of 4 primitives (the mission's costs, charged per leaf block), 16 bins,
+    /// and nodes of up to 4 primitives kept as leaves, in the 8-wide layout with the best
+    /// instruction set the CPU has. The leaf size and block of 4 match the 4-triangle SIMD
+    /// leaf test; binning all three axes is an option (`all_axes`) that costs a third more
+    /// shadow-ray work on the Cornell box; `docs/accel.md` gives the measurements behind
+    /// each choice.
     fn default() -> Self {
         Self {
             split: BvhSplit::Sah,
@@ -130,7 +132,7 @@ impl Default for BvhParams {
             t_isect: 1.0,
             leaf_size: 4,
             block: 4,
-            all_axes: true,
+            all_axes: false,
             layout: BvhLayout::Wide8,
             isa: Isa::Auto,
         }
