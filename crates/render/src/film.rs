@@ -93,7 +93,7 @@ const FILTER_TABLE: usize = 8192;
 
 /// A filter prepared for sampling once per render: the Gaussian's inverse CDF is
 /// tabulated from the exact inversion and interpolated, instead of an `erf` and an
-/// `erf⁻¹` per sample and axis (pbrt-v4 §8.8.2 tabulates its filters for sampling the
+/// `erf⁻¹` per sample and axis (pbrt-v4 §8.8 tabulates its filters for sampling the
 /// same way). The table depends only on the filter, so every thread, tile and machine
 /// draws the same offsets.
 #[derive(Clone, Debug)]

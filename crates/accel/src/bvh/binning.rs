@@ -117,7 +117,8 @@ impl BinInfo {
     /// c(A, B) = t_trav + S(A)/S(C)·B(N_A)·t_isect + S(B)/S(C)·B(N_B)·t_isect,
     /// with C the node (of surface area `node_area`) and B(n) = ⌈n / block⌉ the leaf
     /// blocks n primitives fill (a leaf tests `block` primitives at once, so that is what
-    /// it costs: Wald et al. 2014, "Embree", §4.3; `block` = 1 is the classic SAH).
+    /// it costs, as Embree's builders charge leaves per block: Wald et al. 2014; `block` = 1
+    /// is the classic SAH).
     /// `None` when every split leaves a side empty.
     #[must_use]
     pub fn best_split(&self, bins: usize, node_area: f32, costs: &SahCosts) -> Option<BestSplit> {

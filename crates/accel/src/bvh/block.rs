@@ -2,8 +2,8 @@
 //! one leaf visitor every wide walk calls: closest hit or any hit.
 //!
 //! A leaf is a run of consecutive blocks, the last of which is marked, so a node's child
-//! reference needs only the first block's index (Embree's "Triangle4" leaves: Wald et al.
-//! 2014, "Embree: A Kernel Framework for Efficient CPU Ray Tracing", §4.2).
+//! reference needs only the first block's index (the "Triangle4" leaves of Wald et al.
+//! 2014, "Embree: A Kernel Framework for Efficient CPU Ray Tracing", ACM TOG 33(4)).
 
 use crate::counters::Counter;
 use crate::packed::{PackedPrim, closer};

@@ -2,12 +2,12 @@
 //! children, tested against a ray in one pass of 8-lane SIMD (AVX2, `wide8_x86.rs`) or,
 //! where the CPU has no AVX2, by the portable walk below. This is Embree's default layout
 //! on AVX machines (Wald et al. 2014, "Embree: A Kernel Framework for Efficient CPU Ray
-//! Tracing", §4.1; Áfra 2013, "Faster Incoherent Ray Traversal Using 8-Wide AVX
-//! Instructions").
+//! Tracing", ACM TOG 33(4); Áfra 2013, "Faster Incoherent Ray Traversal Using 8-Wide AVX
+//! Instructions", which measures up to 25 % over 4-wide SSE).
 //!
 //! Children are visited in an order fixed per node and per ray octant at build time
-//! (the child order of the compressed wide BVH: Ylitie, Karras & Laine 2017, "Efficient
-//! Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", §3.2; tinybvh's
+//! (the octant-based child order of the compressed wide BVH: Ylitie, Karras & Laine 2017,
+//! "Efficient Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs", HPG; tinybvh's
 //! BVH8_CPU stores it the same way), so a walk needs no data-dependent branch to order
 //! the children it hits: it stores them all, far to near, and takes the nearest.
 
