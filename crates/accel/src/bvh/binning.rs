@@ -48,7 +48,8 @@ impl BinMapping {
     #[inline]
     #[must_use]
     pub fn bin(&self, centroid: Vec3) -> usize {
-        let b = ((centroid[self.axis] - self.origin) * self.scale) as usize;
+        // By array index: `Vec3`'s run-time index is a `match` (+2 % build instructions).
+        let b = ((centroid.to_array()[self.axis] - self.origin) * self.scale) as usize;
         b.min(self.bins - 1)
     }
 }

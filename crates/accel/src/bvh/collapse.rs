@@ -10,22 +10,29 @@ pub(super) fn children(nodes: &[BvhNode], i: usize) -> [usize; 2] {
     [i + 1, nodes[i].offset() as usize]
 }
 
-/// The up to `width` binary nodes that become the children of the wide node made from
-/// binary interior node `i`.
-pub(super) fn wide_children(nodes: &[BvhNode], i: usize, width: usize) -> Vec<usize> {
-    let mut slots: Vec<usize> = children(nodes, i).to_vec();
-    while slots.len() < width {
-        let open = slots
-            .iter()
-            .enumerate()
-            .filter(|&(_, &c)| !nodes[c].is_leaf())
-            .max_by(|a, b| nodes[*a.1].bounds.surface_area().total_cmp(&nodes[*b.1].bounds.surface_area()))
-            .map(|(k, _)| k);
+/// The up to `width` (at most 8) binary nodes that become the children of the wide node
+/// made from binary interior node `i`, in a fixed array with their count.
+pub(super) fn wide_children(nodes: &[BvhNode], i: usize, width: usize) -> ([usize; 8], usize) {
+    let width = width.min(8);
+    let mut slots = [0usize; 8];
+    [slots[0], slots[1]] = children(nodes, i);
+    let mut n = 2;
+    while n < width {
+        let mut open = None;
+        let mut largest = f32::NEG_INFINITY;
+        for (k, &c) in slots[..n].iter().enumerate() {
+            let area = nodes[c].bounds.surface_area();
+            if !nodes[c].is_leaf() && (open.is_none() || area >= largest) {
+                (open, largest) = (Some(k), area);
+            }
+        }
         let Some(k) = open else { break };
-        let c = slots.remove(k);
-        let [l, r] = children(nodes, c);
-        slots.insert(k, r);
-        slots.insert(k, l);
+        // The opened node's two children take its place, in order (on a tie in area the
+        // last is opened, as `max_by` would).
+        let [l, r] = children(nodes, slots[k]);
+        slots.copy_within(k + 1..n, k + 2);
+        (slots[k], slots[k + 1]) = (l, r);
+        n += 1;
     }
-    slots
+    (slots, n)
 }

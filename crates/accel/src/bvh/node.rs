@@ -34,6 +34,13 @@ impl BvhNode {
         Self { bounds, offset: first, meta: count << 2 }
     }
 
+    /// The node with its child index moved by `base` (a leaf's primitives stay): for a
+    /// subtree built on its own and appended at `base`.
+    #[must_use]
+    pub fn shifted(self, base: u32) -> Self {
+        if self.is_leaf() { self } else { Self { offset: self.offset + base, ..self } }
+    }
+
     /// Whether the node is a leaf.
     #[inline(always)]
     #[must_use]

@@ -100,7 +100,8 @@ fn emit(
     out: &mut Vec<Node4>,
     blocks: &mut Vec<Block>,
 ) -> u32 {
-    let slots = wide_children(nodes, i, 4);
+    let (slots, count) = wide_children(nodes, i, 4);
+    let slots = &slots[..count];
     let me = out.len();
     out.push(Node4::empty());
     let mut node = Node4::empty();

@@ -63,22 +63,33 @@ impl Node8 {
     /// Fills the slots with `kids` (box, reference), in order of increasing surface area
     /// (so the walk that takes children in slot order from the top of its stack, the
     /// any-hit walk, opens the largest first), and sets the per-octant orders.
-    fn fill(&mut self, mut kids: Vec<(Aabb, u32)>) {
+    fn fill(&mut self, kids: &mut [(Aabb, u32)]) {
         kids.sort_by(|a, b| a.0.surface_area().total_cmp(&b.0.surface_area()));
+        let mut centres = [Vec3::ZERO; 8];
         for (slot, (b, r)) in kids.iter().enumerate() {
+            let (lo, hi) = (b.min.to_array(), b.max.to_array());
             for axis in 0..3 {
-                self.bounds[2 * axis][slot] = b.min[axis];
-                self.bounds[2 * axis + 1][slot] = b.max[axis];
+                self.bounds[2 * axis][slot] = lo[axis];
+                self.bounds[2 * axis + 1][slot] = hi[axis];
             }
             self.child[slot] = *r;
+            centres[slot] = b.centroid();
         }
         for (octant, order) in self.order.iter_mut().enumerate() {
             let dir = Vec3::new(sign(octant, 0), sign(octant, 1), sign(octant, 2));
             // Farthest along the octant's diagonal first; unused slots first of all: they
-            // are never hit, so where they stand does not matter.
-            let key = |s: usize| kids.get(s).map_or(f32::INFINITY, |(b, _)| b.centroid().dot(dir));
+            // are never hit, so where they stand does not matter. A stable insertion sort
+            // of eight keys computed once.
+            let key: [f32; 8] =
+                std::array::from_fn(|s| if s < kids.len() { centres[s].dot(dir) } else { f32::INFINITY });
             let mut slots: [usize; 8] = std::array::from_fn(|s| s);
-            slots.sort_by(|&a, &b| key(b).total_cmp(&key(a)));
+            for i in 1..8 {
+                let mut j = i;
+                while j > 0 && key[slots[j - 1]].total_cmp(&key[slots[j]]).is_lt() {
+                    slots.swap(j - 1, j);
+                    j -= 1;
+                }
+            }
             *order = slots.iter().enumerate().fold(0, |o, (k, &s)| o | (s as u32) << (4 * k));
         }
     }
@@ -101,7 +112,7 @@ pub(crate) fn collapse(nodes: &[BvhNode], prims: &[PackedPrim]) -> (Vec<Node8>, 
     if nodes[0].is_leaf() {
         let mut n = Node8::empty();
         let first = leaf(&nodes[0], prims, &mut blocks);
-        n.fill(vec![(nodes[0].bounds, first)]);
+        n.fill(&mut [(nodes[0].bounds, first)]);
         out.push(n);
         return (out, blocks);
     }
@@ -127,15 +138,14 @@ fn emit(
 ) -> u32 {
     let me = out.len();
     out.push(Node8::empty());
-    let kids = wide_children(nodes, i, 8)
-        .into_iter()
-        .map(|c| {
-            let b = &nodes[c];
-            let r = if b.is_leaf() { leaf(b, prims, blocks) } else { emit(nodes, prims, c, out, blocks) };
-            (b.bounds, r)
-        })
-        .collect();
-    out[me].fill(kids);
+    let (slots, count) = wide_children(nodes, i, 8);
+    let mut kids = [(Aabb::EMPTY, 0u32); 8];
+    for (k, &c) in slots[..count].iter().enumerate() {
+        let b = &nodes[c];
+        let r = if b.is_leaf() { leaf(b, prims, blocks) } else { emit(nodes, prims, c, out, blocks) };
+        kids[k] = (b.bounds, r);
+    }
+    out[me].fill(&mut kids[..count]);
     me as u32
 }
 
