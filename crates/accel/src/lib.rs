@@ -69,6 +69,7 @@ mod counters;
 pub mod grid;
 pub mod kdtree;
 pub mod packed;
+mod param_list;
 mod primitive;
 mod stack;
 mod stats;
@@ -77,6 +78,7 @@ mod validate;
 pub use brute::BruteForce;
 pub use bvh::{Bvh, BvhLayout, BvhParams, BvhSplit};
 pub use counters::{Counter, NoCounter, TraversalCounters};
+pub use param_list::{PARAMS, ParamInfo, param_names};
 pub use grid::{Grid, GridParams};
 pub use kdtree::{KdParams, KdTree};
 pub use primitive::{Hit, Primitive, PrimitiveError, PrimitiveSet, RayQuery};
@@ -199,7 +201,8 @@ pub struct ParamError(pub String);
 impl BuildParams {
     /// Sets one setting from `name=value`, e.g. `bvh.leaf_size=4`, `bvh.split=middle`,
     /// `kdtree.t_isect=5`, `grid.density=3`. The names are the fields of [`BvhParams`],
-    /// [`KdParams`] and [`GridParams`] under `bvh.`, `kdtree.` and `grid.`.
+    /// [`KdParams`] and [`GridParams`] under `bvh.`, `kdtree.` and `grid.`; [`PARAMS`]
+    /// lists them with the values each takes.
     ///
     /// # Errors
     /// An unknown name or a value that does not parse or is out of range.
@@ -208,7 +211,10 @@ impl BuildParams {
             ParamError(format!("expected NAME=VALUE such as bvh.leaf_size=4, found \"{assignment}\""))
         })?;
         let (name, value) = (name.trim(), value.trim());
-        let bad = || ParamError(format!("{name}: cannot use \"{value}\""));
+        let bad = || {
+            let expected = PARAMS.iter().find(|p| p.name == name).map_or("", |p| p.values);
+            ParamError(format!("{name}: cannot use \"{value}\" (expected {expected})"))
+        };
         let float = |lo: f32| -> Result<f32, ParamError> {
             value.parse::<f32>().ok().filter(|v| v.is_finite() && *v >= lo).ok_or_else(bad)
         };
@@ -249,14 +255,19 @@ impl BuildParams {
                 self.kdtree.empty_bonus = float(0.0).ok().filter(|b| *b <= 1.0).ok_or_else(bad)?
             }
             "kdtree.leaf_size" => self.kdtree.leaf_size = int(1, 1 << 20)?,
-            "kdtree.max_depth" => self.kdtree.max_depth = Some(int(0, 64)?),
+            "kdtree.max_depth" => self.kdtree.max_depth = if value == "auto" { None } else { Some(int(0, 64)?) },
             "kdtree.max_bad_refines" => self.kdtree.max_bad_refines = int(0, 64)? as u32,
             "kdtree.max_references_per_primitive" => self.kdtree.max_references_per_primitive = int(1, 1024)?,
             "grid.density" => self.grid.density = float(1e-3)?,
             "grid.max_resolution" => self.grid.max_resolution = int(1, 4096)? as u32,
             "grid.max_cells" => self.grid.max_cells = int(1, 1 << 30)?,
             "grid.max_references_per_primitive" => self.grid.max_references_per_primitive = int(1, 4096)?,
-            _ => return Err(ParamError(format!("unknown build setting \"{name}\" (see BuildParams::set)"))),
+            _ => {
+                return Err(ParamError(format!(
+                    "unknown build setting \"{name}\" (expected one of {}; `whitted info --params` lists them)",
+                    param_names()
+                )));
+            }
         }
         Ok(())
     }

@@ -1,10 +1,13 @@
 //! Command-line arguments.
 
+use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use whitted_accel::AccelKind;
 use whitted_geom::TriangleTest;
 use whitted_render::CropWindow;
+use whitted_render::film::{MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE, MAX_SAMPLES_PER_PIXEL};
+use whitted_render::scene::MAX_DEPTH_LIMIT;
 
 /// whitted: a Whitted-style CPU ray tracer with exchangeable acceleration structures.
 #[derive(Debug, Parser)]
@@ -24,48 +27,91 @@ pub enum Command {
     Bench(BenchArgs),
     /// Answer ray queries from a .npy file (closest hits or occlusion) into a .npy file.
     Trace(TraceArgs),
+    /// Print a shell completion script: `whitted completions bash > whitted.bash`.
+    Completions(CompletionsArgs),
+    /// Print the manual page (roff): `whitted man > whitted.1`.
+    Man,
+}
+
+#[derive(Debug, Args)]
+pub struct CompletionsArgs {
+    /// The shell.
+    #[arg(value_name = "SHELL")]
+    pub shell: clap_complete::Shell,
+}
+
+/// What a scene argument reads, for the help of every subcommand.
+const SCENE_HELP: &str = "A scene (.toml, .pbrt, .gltf, .glb) or a bare mesh (.obj, .ply); all but glTF may be \
+                          gzipped (.gz). Without it, the built-in 1980 Whitted scene";
+
+/// A usage error found after the arguments were parsed (a crop outside the scene's
+/// image, several AOVs for a one-image format): exit code 2, like clap's own.
+#[derive(Debug)]
+pub struct UsageError(pub String);
+
+impl std::fmt::Display for UsageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for UsageError {}
+
+/// The parser of an acceleration structure name, listing the names in `--help`.
+fn accel_parser() -> impl TypedValueParser<Value = AccelKind> {
+    PossibleValuesParser::new(AccelKind::ALL.map(AccelKind::name)).try_map(|s| s.parse::<AccelKind>())
+}
+
+/// The parser of a ray–triangle test name, listing the names in `--help`.
+fn triangle_test_parser() -> impl TypedValueParser<Value = TriangleTest> {
+    PossibleValuesParser::new(["watertight", "moller-trumbore"]).try_map(|s| parse_triangle_test(&s))
 }
 
 #[derive(Debug, Args)]
 pub struct RenderArgs {
-    /// A scene file (.toml) or a mesh (.obj, .ply, .gz); without it, the built-in scene.
+    #[arg(help = SCENE_HELP)]
     pub scene: Option<PathBuf>,
     /// The output image: .png (sRGB), .exr or .pfm (linear float).
     #[arg(short, long, value_name = "OUT")]
     pub output: Option<PathBuf>,
-    /// The acceleration structure.
-    #[arg(long, value_name = "NAME", value_parser = parse_accel)]
+    /// The acceleration structure (default: the scene's, else bvh).
+    #[arg(long, value_name = "NAME", value_parser = accel_parser())]
     pub accel: Option<AccelKind>,
-    /// Samples per pixel.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    /// Samples per pixel, 1 to 65536.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_SAMPLES_PER_PIXEL)))]
     pub spp: Option<u32>,
-    /// Image size, e.g. 640x480.
+    /// Image size, e.g. 640x480 (at most 32768 per side and 2^28 pixels).
     #[arg(long, value_name = "WxH", value_parser = parse_size)]
     pub size: Option<(u32, u32)>,
     /// Worker threads (default: one per core).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: Option<u16>,
-    /// The deepest chain of reflection and refraction rays.
-    #[arg(long, value_name = "N")]
+    /// The deepest chain of reflection and refraction rays, 0 to 64.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(0..=i64::from(MAX_DEPTH_LIMIT)))]
     pub max_depth: Option<u32>,
     /// Render only the pixels [X0, X1) × [Y0, Y1) of the full image.
     #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = parse_crop)]
     pub crop: Option<CropWindow>,
-    /// The ray–triangle test.
-    #[arg(long, value_name = "TEST", value_parser = parse_triangle_test)]
+    /// The ray–triangle test (default watertight).
+    #[arg(long, value_name = "TEST", value_parser = triangle_test_parser())]
     pub triangle_test: Option<TriangleTest>,
-    /// Exposure in stops for PNG output (overrides the scene's).
-    #[arg(long, value_name = "EV", allow_hyphen_values = true)]
+    /// Exposure in stops for PNG output (overrides the scene's); any finite number.
+    #[arg(long, value_name = "EV", allow_hyphen_values = true, value_parser = parse_exposure)]
     pub exposure: Option<f32>,
-    /// Write an arbitrary output variable instead of the image: depth, normal, prim (the
-    /// primitive id) or cost (traversal work of the pixel's rays).
-    #[arg(long, value_name = "NAME", value_parser = |s: &str| s.parse::<whitted_render::Aov>())]
-    pub aov: Option<whitted_render::Aov>,
+    /// Arbitrary output variables, comma-separated: depth, normal, prim (the primitive id),
+    /// cost (traversal work of the pixel's rays). With a .png or .pfm output, one of them
+    /// is written instead of the image; with .exr, the image and all of them in one file
+    /// (channels R G B, depth.Z, normal.X/Y/Z, prim.id, cost.nodes, cost.prims).
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = |s: &str| s.parse::<whitted_render::Aov>())]
+    pub aov: Vec<whitted_render::Aov>,
     /// The value drawn at the top of the cost colour scale (default: the image's maximum),
-    /// to put several renders on one scale.
-    #[arg(long, value_name = "MAX", requires = "aov")]
+    /// to put several renders on one scale; a positive number.
+    #[arg(long, value_name = "MAX", requires = "aov", value_parser = parse_positive)]
     pub cost_scale: Option<f64>,
-    /// Tile side in pixels.
+    /// Seeds every random stream of the render (default: the scene file's seed, else 0).
+    #[arg(long, value_name = "N")]
+    pub seed: Option<u64>,
+    /// Tile side in pixels, 1 to 4096.
     #[arg(long, value_name = "N", default_value_t = 16, value_parser = clap::value_parser!(u32).range(1..=4096))]
     pub tile_size: u32,
     /// A build setting NAME=VALUE, e.g. bvh.leaf_size=4 or kdtree.t_isect=5 (repeatable).
@@ -78,8 +124,11 @@ pub struct RenderArgs {
 
 #[derive(Debug, Args)]
 pub struct InfoArgs {
-    /// A scene file (.toml) or a mesh (.obj, .ply, .gz); without it, the built-in scene.
+    #[arg(help = SCENE_HELP)]
     pub scene: Option<PathBuf>,
+    /// List the build settings that --param takes, with their values and defaults, and stop.
+    #[arg(long = "params")]
+    pub list_params: bool,
     /// The structure to build and describe, or `all`.
     #[arg(long, value_name = "NAME|all", default_value = "all")]
     pub accel: String,
@@ -112,7 +161,26 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     if w == 0 || h == 0 {
         return Err(format!("the size must be positive, found {w}x{h}"));
     }
+    if w > MAX_IMAGE_SIDE || h > MAX_IMAGE_SIDE || u64::from(w) * u64::from(h) > MAX_IMAGE_PIXELS {
+        return Err(format!(
+            "{w}x{h} is too large: each side is 1 to {MAX_IMAGE_SIDE} and the image at most {MAX_IMAGE_PIXELS} pixels"
+        ));
+    }
     Ok((w, h))
+}
+
+pub fn parse_exposure(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| format!("expected a finite number of stops, found \"{s}\""))
+}
+
+pub fn parse_positive(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .ok()
+        .filter(|v| *v > 0.0 && v.is_finite())
+        .ok_or_else(|| format!("expected a positive finite number, found \"{s}\""))
 }
 
 pub fn parse_crop(s: &str) -> Result<CropWindow, String> {
@@ -138,12 +206,16 @@ mod tests {
         assert!(parse_size("640").is_err() && parse_size("0x5").is_err() && parse_size("-3x5").is_err());
         assert_eq!(parse_crop("1,2,3,4"), Ok(CropWindow { x0: 1, y0: 2, x1: 3, y1: 4 }));
         assert!(parse_crop("1,2,3").is_err() && parse_crop("3,2,1,4").is_err());
+        assert!(parse_size("32768x8192").is_ok() && parse_size("32769x1").is_err());
+        assert!(parse_size("32768x32768").unwrap_err().contains("at most 268435456 pixels"));
+        assert!(parse_exposure("-1.5").is_ok() && parse_exposure("inf").is_err() && parse_exposure("NaN").is_err());
+        assert!(parse_positive("3").is_ok() && parse_positive("0").is_err() && parse_positive("-3").is_err());
     }
 }
 
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// A scene file (.toml) or a mesh (.obj, .ply, .gz); without it, the built-in scene.
+    #[arg(help = SCENE_HELP)]
     pub input: Option<PathBuf>,
     /// The structures to compare: `all`, or a comma-separated list.
     #[arg(long, value_name = "all|LIST", default_value = "all")]
@@ -194,16 +266,19 @@ pub struct BenchArgs {
 
 #[derive(Debug, Args)]
 pub struct TraceArgs {
-    /// A scene file (.toml) or a bare mesh (.obj, .ply, optionally .gz).
+    /// A scene (.toml, .pbrt, .gltf, .glb) or a bare mesh (.obj, .ply); all but glTF may be
+    /// gzipped (.gz).
     pub input: PathBuf,
-    /// The rays: a float32 .npy array of shape (N, 8), rows `ox oy oz tmin dx dy dz tmax`.
+    /// The rays: a float32 (or float64, rounded) .npy array of shape (N, 8), rows `ox oy
+    /// oz tmin dx dy dz tmax`; `-` reads it from standard input.
     #[arg(long, value_name = "RAYS.npy")]
     pub rays: PathBuf,
-    /// The output: (N, 4) float64 `t u v prim`, or with --occluded (N,) uint8.
+    /// The output: (N, 4) float64 `t u v prim`, or with --occluded (N,) uint8; `-` writes
+    /// it to standard output.
     #[arg(short, long, value_name = "HITS.npy")]
     pub output: PathBuf,
     /// The acceleration structure.
-    #[arg(long, value_name = "NAME", value_parser = parse_accel, default_value = "bvh")]
+    #[arg(long, value_name = "NAME", value_parser = accel_parser(), default_value = "bvh")]
     pub accel: AccelKind,
     /// Answer "is anything in [tmin, tmax]?" instead of finding the closest hit.
     #[arg(long)]
@@ -211,22 +286,22 @@ pub struct TraceArgs {
     /// Worker threads (default: one per core).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
     pub threads: Option<u16>,
-    /// The ray–triangle test.
-    #[arg(long, value_name = "TEST", value_parser = parse_triangle_test)]
+    /// The ray–triangle test (default watertight).
+    #[arg(long, value_name = "TEST", value_parser = triangle_test_parser())]
     pub triangle_test: Option<TriangleTest>,
     /// A build setting NAME=VALUE, e.g. bvh.leaf_size=4 or kdtree.t_isect=5 (repeatable).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     pub params: Vec<String>,
-    /// No summary on stderr.
+    /// No summary or note on stderr.
     #[arg(short, long)]
     pub quiet: bool,
 }
 
-/// Build settings from `--param NAME=VALUE` options.
+/// Build settings from `--param NAME=VALUE` options; a bad one is a usage error.
 pub fn build_params(assignments: &[String]) -> anyhow::Result<whitted_accel::BuildParams> {
     let mut p = whitted_accel::BuildParams::default();
     for a in assignments {
-        p.set(a)?;
+        p.set(a).map_err(|e| UsageError(format!("--param {a}: {e}")))?;
     }
     Ok(p)
 }

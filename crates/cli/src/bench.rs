@@ -3,10 +3,13 @@
 use crate::args::{BenchArgs, build_params, parse_accel_list};
 use crate::raysets::{self, KINDS, RaySet};
 use crate::scene_input::{load, pool};
+use crate::text::{count, count_usize};
 use anyhow::{Context, Result, bail};
+use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::hint::black_box;
+use std::io::{IsTerminal, Write};
 use std::time::Instant;
 use whitted_accel::{Accel, AccelKind, build};
 use whitted_formats::npy;
@@ -97,6 +100,24 @@ fn run(accel: &dyn Accel, rays: &[Ray], any: bool, pool: Option<&rayon::ThreadPo
     (start.elapsed().as_secs_f64(), black_box(hits))
 }
 
+/// A progress bar over the runs of one structure on one ray set, on stderr; hidden when
+/// stderr is not a terminal.
+fn progress_bar(kind: AccelKind, set: &RaySet, runs: u64) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let style = ProgressStyle::with_template("{spinner} {msg:<28} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed")
+        .map(|s| s.progress_chars("=> "))
+        .unwrap_or_else(|_| ProgressStyle::default_bar());
+    ProgressBar::new(runs).with_style(style).with_message(format!("{kind} on {} rays", set.name))
+}
+
+/// The runs [`measure`] makes of one query: an untimed one and `repeat` timed ones per
+/// thread setting, then one counted.
+fn runs_per_query(repeat: u32, single: bool, threads: bool) -> u64 {
+    (u64::from(single) + u64::from(threads)) * (u64::from(repeat) + 1) + 1
+}
+
 fn measure(
     accel: &dyn Accel,
     set: &RaySet,
@@ -104,6 +125,7 @@ fn measure(
     repeat: u32,
     single: bool,
     pool: Option<&rayon::ThreadPool>,
+    bar: &ProgressBar,
 ) -> QueryResult {
     let rays = &set.rays;
     let mrays = |secs: f64| if secs > 0.0 { rays.len() as f64 / secs * 1e-6 } else { 0.0 };
@@ -111,7 +133,16 @@ fn measure(
     let mut rate = |p: Option<&rayon::ThreadPool>| {
         // One untimed run warms the caches and the page tables.
         hits = run(accel, rays, any, p).1;
-        Rate::of((0..repeat).map(|_| mrays(run(accel, rays, any, p).0)).collect())
+        bar.inc(1);
+        Rate::of(
+            (0..repeat)
+                .map(|_| {
+                    let r = mrays(run(accel, rays, any, p).0);
+                    bar.inc(1);
+                    r
+                })
+                .collect(),
+        )
     };
     let single_thread = single.then(|| rate(None));
     let all_threads = pool.map(|p| rate(Some(p)));
@@ -123,6 +154,7 @@ fn measure(
             accel.closest_hit_counted(r, &mut c);
         }
     }
+    bar.inc(1);
     let per_ray = |x: u64| x as f64 / rays.len().max(1) as f64;
     QueryResult {
         hits,
@@ -152,6 +184,9 @@ pub fn run_bench(a: &BenchArgs) -> Result<()> {
             })
         })
         .collect::<Result<_>>()?;
+    for out in a.json.iter().chain(&a.plot) {
+        crate::output::check_writable(out)?;
+    }
     let loaded = load(a.input.as_deref())?;
     let scene = loaded.builder.build()?;
     let all = pool(a.threads)?;
@@ -193,12 +228,12 @@ pub fn run_bench(a: &BenchArgs) -> Result<()> {
         .as_ref()
         .map_or_else(|| crate::scene_input::DEFAULT_SCENE_NAME.to_owned(), |p| p.display().to_string());
     println!(
-        "{input}: {} primitives, {} rays in {} sets, median of {} runs, {} threads for the parallel runs",
-        scene.primitives().len(),
-        sets.iter().map(|s| s.rays.len()).sum::<usize>(),
-        sets.len(),
-        a.repeat,
-        threads
+        "{input}: {}, {} in {}, median of {}, {} for the parallel runs",
+        count_usize(scene.primitives().len(), "primitive", "primitives"),
+        count_usize(sets.iter().map(|s| s.rays.len()).sum::<usize>(), "ray", "rays"),
+        count_usize(sets.len(), "set", "sets"),
+        count(a.repeat, "run", "runs"),
+        count_usize(threads, "thread", "threads")
     );
     println!();
     println!(
@@ -231,7 +266,7 @@ pub fn run_bench(a: &BenchArgs) -> Result<()> {
         "count",
         "query",
         "1 thread",
-        format!("{threads} threads"),
+        count_usize(threads, "thread", "threads"),
         "nodes/ray",
         "prims/ray"
     );
@@ -251,8 +286,10 @@ pub fn run_bench(a: &BenchArgs) -> Result<()> {
             };
             let pool = (!a.single_only).then_some(&all);
             let single = !a.threads_only;
-            let closest = measure(accel.as_ref(), set, false, a.repeat, single, pool);
-            let any = measure(accel.as_ref(), set, true, a.repeat, single, pool);
+            let bar = progress_bar(*kind, set, 2 * runs_per_query(a.repeat, single, pool.is_some()));
+            let closest = measure(accel.as_ref(), set, false, a.repeat, single, pool, &bar);
+            let any = measure(accel.as_ref(), set, true, a.repeat, single, pool, &bar);
+            bar.finish_and_clear();
             for (q, r) in [("closest", &closest), ("any", &any)] {
                 println!(
                     "{:<8} {:<11} {:>9} {:<8} {:>24} {:>24} {:>10.1} {:>10.1}",
@@ -268,6 +305,8 @@ pub fn run_bench(a: &BenchArgs) -> Result<()> {
             }
             set_results.push(SetResult { rays: set.name, count: set.rays.len(), closest, any });
         }
+        // The structure's rows are out as soon as it is measured, even through a pipe.
+        std::io::stdout().flush()?;
         let s = accel.stats();
         results.push(AccelResult {
             accel: kind.name(),

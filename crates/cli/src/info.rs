@@ -2,11 +2,46 @@
 
 use crate::args::{InfoArgs, build_params, parse_accel_list};
 use crate::scene_input::{load, pool};
+use crate::text::{count, count_usize};
 use anyhow::Result;
-use whitted_accel::{AccelKind, build};
+use whitted_accel::{AccelKind, BuildParams, PARAMS, build};
 use whitted_render::Light;
 
+/// The build settings `--param` takes: name, values, default and meaning.
+fn print_params() {
+    let defaults = BuildParams::default();
+    let width = PARAMS.iter().map(|p| p.name.len()).max().unwrap_or(0);
+    let values = PARAMS.iter().map(|p| p.values.chars().count()).max().unwrap_or(0);
+    println!("{:<width$}  {:<values$}  {:>8}  meaning", "--param NAME", "VALUES", "default");
+    for p in PARAMS {
+        let default = defaults.get(p.name).unwrap_or_default();
+        let pad = values - p.values.chars().count();
+        println!("{:<width$}  {}{}  {default:>8}  {}", p.name, p.values, " ".repeat(pad), p.meaning);
+    }
+}
+
+/// The lights by kind: `none`, `1 (1 point light)`, `4 (1 point light, 3 area lights)`.
+fn describe_lights(lights: &[Light]) -> String {
+    if lights.is_empty() {
+        return "none".to_owned();
+    }
+    let of = |f: fn(&Light) -> bool| lights.iter().filter(|l| f(l)).count();
+    let kinds = [
+        (of(|l| matches!(l, Light::Point { .. })), "point light", "point lights"),
+        (of(|l| matches!(l, Light::Directional { .. })), "directional light", "directional lights"),
+        (of(|l| matches!(l, Light::Spot { .. })), "spot light", "spot lights"),
+        (of(|l| matches!(l, Light::Rect { .. } | Light::Sphere { .. })), "area light", "area lights"),
+    ];
+    let parts: Vec<String> =
+        kinds.iter().filter(|(n, ..)| *n > 0).map(|&(n, one, many)| count_usize(n, one, many)).collect();
+    format!("{} ({})", lights.len(), parts.join(", "))
+}
+
 pub fn run(a: &InfoArgs) -> Result<()> {
+    if a.list_params {
+        print_params();
+        return Ok(());
+    }
     let kinds: Vec<AccelKind> = parse_accel_list(&a.accel).map_err(anyhow::Error::msg)?;
     let params = build_params(&a.params)?;
     let loaded = load(a.scene.as_deref())?;
@@ -14,8 +49,11 @@ pub fn run(a: &InfoArgs) -> Result<()> {
     let prims = scene.primitives();
     let f = &scene.film;
     println!(
-        "image        {}x{}, {} samples per pixel, filter {}",
-        f.width, f.height, f.samples_per_pixel, f.filter
+        "image        {}x{}, {} per pixel, filter {}",
+        f.width,
+        f.height,
+        count(f.samples_per_pixel, "sample", "samples"),
+        f.filter
     );
     println!(
         "render       max depth {}, accelerator {}, triangle test {}",
@@ -24,18 +62,16 @@ pub fn run(a: &InfoArgs) -> Result<()> {
         scene.settings.triangle_test.name()
     );
     println!(
-        "primitives   {} ({} triangles in {} meshes, {} spheres)",
+        "primitives   {} ({} in {}, {})",
         prims.len(),
-        prims.triangle_count(),
-        scene.meshes().len(),
-        prims.sphere_count()
+        count_usize(prims.triangle_count(), "triangle", "triangles"),
+        count_usize(scene.meshes().len(), "mesh", "meshes"),
+        count_usize(prims.sphere_count(), "sphere", "spheres")
     );
     let b = prims.finite_bounds();
     println!("bounds       {} .. {}", b.min, b.max);
     println!("materials    {}", scene.materials().len());
-    let area =
-        scene.lights().iter().filter(|l| matches!(l, Light::Rect { .. } | Light::Sphere { .. })).count();
-    println!("lights       {} ({} area lights)", scene.lights().len(), area);
+    println!("lights       {}", describe_lights(scene.lights()));
     let pool = pool(a.threads)?;
     println!();
     println!(

@@ -1,19 +1,30 @@
-//! `whitted`: the command-line front end.
+//! `whitted`: the command-line front end of the whitted ray tracer. Its subcommands render
+//! a scene (`render`, also to AOVs), describe it and its acceleration structures (`info`),
+//! compare the structures on the same rays (`bench`), answer ray queries from NumPy files
+//! (`trace`), and print shell completions (`completions`) and a manual page (`man`).
+//!
+//! ```sh
+//! whitted render scenes/cornell.toml --spp 16 -o cornell.png
+//! whitted render scenes/bunny.toml --aov depth,normal,prim,cost -o bunny.exr
+//! whitted trace scenes/meshes/bunny.obj --rays rays.npy -o hits.npy
+//! ```
 //!
 //! Exit codes: 0 on success, 1 on bad input (a one-line `error: …` on stderr), 2 on a
-//! usage error (from clap).
+//! usage error (from clap, or an [`args::UsageError`] found once the scene is known).
 
 mod args;
 mod bench;
 mod heatmaps;
 mod info;
+mod output;
 mod plot;
 mod raysets;
 mod render_cmd;
 mod scene_input;
+mod text;
 mod trace;
 
-use clap::Parser;
+use clap::{CommandFactory, Parser};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -34,14 +45,28 @@ fn main() -> ExitCode {
         args::Command::Info(a) => info::run(&a),
         args::Command::Bench(a) => bench::run_bench(&a),
         args::Command::Trace(a) => trace::run(&a),
+        args::Command::Completions(a) => completions(a.shell),
+        args::Command::Man => man(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
-            ExitCode::from(1)
+            ExitCode::from(if e.is::<args::UsageError>() { 2 } else { 1 })
         }
     }
+}
+
+/// Prints the completion script of `shell` to standard output.
+fn completions(shell: clap_complete::Shell) -> anyhow::Result<()> {
+    clap_complete::generate(shell, &mut args::Cli::command(), "whitted", &mut std::io::stdout());
+    Ok(())
+}
+
+/// Prints the manual page, in roff, to standard output.
+fn man() -> anyhow::Result<()> {
+    clap_mangen::Man::new(args::Cli::command()).render(&mut std::io::stdout())?;
+    Ok(())
 }
 
 /// The error and its causes on one line.

@@ -1,17 +1,93 @@
 //! `whitted render`.
 
-use crate::args::{RenderArgs, build_params};
-use crate::scene_input::{default_output, load, pool};
+use crate::args::{RenderArgs, UsageError, build_params};
+use crate::output::check_writable;
+use crate::scene_input::{default_output, load, pool, warn_if_empty};
+use crate::text::count;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
-use std::time::Instant;
-use whitted_accel::build;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use whitted_accel::{Accel, build};
 use whitted_formats::{ImageFormat, write_image};
-use whitted_render::{RenderOptions, render, render_aov};
+use whitted_render::{Aov, RenderOptions, RenderStats, Scene, render, render_aov, render_aovs};
+
+/// The scene with the command line's overrides, its exposure and the output path.
+struct Job {
+    scene: Scene,
+    exposure: f32,
+    out: PathBuf,
+    aovs: Vec<Aov>,
+}
 
 pub fn run(a: &RenderArgs) -> Result<()> {
     let params = build_params(&a.params)?;
+    let mut aovs: Vec<Aov> = Vec::with_capacity(a.aov.len());
+    for aov in &a.aov {
+        if !aovs.contains(aov) {
+            aovs.push(*aov);
+        }
+    }
+    if let Some(out) = &a.output {
+        check_output(out, &aovs)?;
+    }
+    let job = prepare(a, aovs)?;
+    let scene = &job.scene;
+
+    let pool = pool(a.threads)?;
+    let build_start = Instant::now();
+    let accel = pool.install(|| build(scene.settings.accel, scene.primitives().clone(), &params));
+    let build_time = build_start.elapsed();
+
+    let window = a.crop.unwrap_or_else(|| scene.film.full_window());
+    let pixels = u64::from(window.width()) * u64::from(window.height());
+    let passes = if job.aovs.is_empty() || ImageFormat::from_path(&job.out)? != ImageFormat::Exr { 1 } else { 2 };
+    let bar = progress_bar(a.quiet, pixels * passes);
+    let options = RenderOptions { crop: a.crop, tile_size: a.tile_size };
+    if let [aov] = job.aovs[..]
+        && passes == 1
+    {
+        return one_aov(a, &job, aov, accel.as_ref(), &options, &pool, &bar);
+    }
+    let (film, stats) =
+        pool.install(|| render(scene, accel.as_ref(), &options, &|done| bar.set_position(done)))?;
+    if job.aovs.is_empty() {
+        bar.finish_and_clear();
+        write_image(&job.out, film.width(), film.height(), film.pixels(), job.exposure)
+            .context("cannot write the image")?;
+    } else {
+        let (layers, _) = pool.install(|| {
+            render_aovs(scene, accel.as_ref(), &job.aovs, &options, &|done| bar.set_position(pixels + done))
+        })?;
+        bar.finish_and_clear();
+        whitted_formats::aov_exr::write_exr_layers(&job.out, film.width(), film.height(), film.pixels(), &layers)
+            .context("cannot write the image")?;
+    }
+    if !a.quiet {
+        summary(&job, accel.as_ref(), build_time, pool.current_num_threads(), (film.width(), film.height()), &stats);
+    }
+    Ok(())
+}
+
+/// Checks the output before anything is read: its format, that one-image formats get at
+/// most one AOV, and that its folder takes the file.
+fn check_output(out: &Path, aovs: &[Aov]) -> Result<()> {
+    let format = ImageFormat::from_path(out)?;
+    if aovs.len() > 1 && format != ImageFormat::Exr {
+        let names: Vec<&str> = aovs.iter().map(|a| a.name()).collect();
+        return Err(UsageError(format!(
+            "--aov {}: several AOVs need an .exr output (one file, a channel group per AOV); {} holds one",
+            names.join(","),
+            out.display()
+        ))
+        .into());
+    }
+    check_writable(out)
+}
+
+/// Loads the scene, applies the command line and checks the crop and the output.
+fn prepare(a: &RenderArgs, aovs: Vec<Aov>) -> Result<Job> {
     let loaded = load(a.scene.as_deref())?;
     let mut b = loaded.builder;
     if let Some(spp) = a.spp {
@@ -30,101 +106,110 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     if let Some(t) = a.triangle_test {
         b.settings.triangle_test = t;
     }
+    if let Some(seed) = a.seed {
+        b.settings.seed = seed;
+    }
     let scene = b.build()?;
+    warn_if_empty(&scene);
     if let Some(crop) = &a.crop {
-        scene.film.check_crop(crop)?;
+        scene.film.check_crop(crop).map_err(|e| UsageError(format!("--crop: {e}")))?;
     }
     let exposure = a.exposure.unwrap_or(loaded.exposure);
     if !exposure.is_finite() {
         anyhow::bail!("the exposure must be a finite number of stops, got {exposure}");
     }
-    let mut out =
-        a.output.clone().unwrap_or_else(|| default_output(a.scene.as_deref(), loaded.output.as_deref()));
-    if let (Some(aov), None) = (a.aov, &a.output) {
-        // whitted.png → whitted-cost.png
-        let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-        out.set_file_name(format!("{stem}-{}.png", aov.name()));
-    }
-    if let Some(scale) = a.cost_scale
-        && !(scale > 0.0 && scale.is_finite())
-    {
-        anyhow::bail!("the cost scale must be a positive number, got {scale}");
-    }
-    ImageFormat::from_path(&out)?;
-
-    let pool = pool(a.threads)?;
-    let build_start = Instant::now();
-    let accel = pool.install(|| build(scene.settings.accel, scene.primitives().clone(), &params));
-    let build_time = build_start.elapsed();
-
-    let window = a.crop.unwrap_or_else(|| scene.film.full_window());
-    let pixels = u64::from(window.width()) * u64::from(window.height());
-    let bar = if a.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let style = ProgressStyle::with_template(
-            "{spinner} rendering [{bar:40}] {percent:>3}%  {elapsed_precise} elapsed, ETA {eta}",
-        )
-        .map(|s| s.progress_chars("=> "))
-        .unwrap_or_else(|_| ProgressStyle::default_bar());
-        ProgressBar::new(pixels).with_style(style)
+    let out = match &a.output {
+        Some(out) => out.clone(),
+        None => {
+            let mut out = default_output(a.scene.as_deref(), loaded.output.as_deref());
+            if !aovs.is_empty() {
+                // whitted.png → whitted-cost.png, or whitted-aovs.exr for several.
+                let stem = out.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+                match aovs[..] {
+                    [aov] => out.set_file_name(format!("{stem}-{}.png", aov.name())),
+                    _ => out.set_file_name(format!("{stem}-aovs.exr")),
+                }
+            }
+            check_output(&out, &aovs)?;
+            out
+        }
     };
-    let options = RenderOptions { crop: a.crop, tile_size: a.tile_size };
-    if let Some(aov) = a.aov {
-        let start = Instant::now();
-        let (image, counts) = pool
-            .install(|| render_aov(&scene, accel.as_ref(), aov, &options, &|done| bar.set_position(done)))?;
-        bar.finish_and_clear();
-        whitted_formats::heatmap::write_aov(&out, &image, a.cost_scale).context("cannot write the image")?;
-        if !a.quiet {
-            eprintln!(
-                "{} of {}x{} with {} in {:.3} s ({:.3} M rays); wrote {}",
-                aov.name(),
-                image.window.width(),
-                image.window.height(),
-                accel.kind(),
-                start.elapsed().as_secs_f64(),
-                counts.total() as f64 * 1e-6,
-                out.display()
-            );
-        }
-        return Ok(());
-    }
-    let (film, stats) =
-        pool.install(|| render(&scene, accel.as_ref(), &options, &|done| bar.set_position(done)))?;
-    bar.finish_and_clear();
+    Ok(Job { scene, exposure, out, aovs })
+}
 
-    write_image(&out, film.width(), film.height(), film.pixels(), exposure)
-        .context("cannot write the image")?;
+fn progress_bar(quiet: bool, len: u64) -> ProgressBar {
+    if quiet || !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let style = ProgressStyle::with_template(
+        "{spinner} rendering [{bar:40}] {percent:>3}%  {elapsed_precise} elapsed, ETA {eta}",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| ProgressStyle::default_bar());
+    ProgressBar::new(len).with_style(style)
+}
+
+/// One AOV into a .png or .pfm, instead of the image.
+fn one_aov(
+    a: &RenderArgs,
+    job: &Job,
+    aov: Aov,
+    accel: &dyn Accel,
+    options: &RenderOptions,
+    pool: &rayon::ThreadPool,
+    bar: &ProgressBar,
+) -> Result<()> {
+    let start = Instant::now();
+    let (image, counts) =
+        pool.install(|| render_aov(&job.scene, accel, aov, options, &|done| bar.set_position(done)))?;
+    bar.finish_and_clear();
+    whitted_formats::heatmap::write_aov(&job.out, &image, a.cost_scale).context("cannot write the image")?;
     if !a.quiet {
-        let r = stats.rays;
         eprintln!(
-            "rendered {}x{} at {} spp with {} ({} primitives, built in {:.3} s) on {} threads in {:.3} s",
-            film.width(),
-            film.height(),
-            scene.film.samples_per_pixel,
+            "{} of {}x{} with {} in {:.3} s ({:.3} M rays); wrote {}",
+            aov.name(),
+            image.window.width(),
+            image.window.height(),
             accel.kind(),
-            scene.primitives().len(),
-            build_time.as_secs_f64(),
-            pool.current_num_threads(),
-            stats.elapsed.as_secs_f64(),
+            start.elapsed().as_secs_f64(),
+            counts.total() as f64 * 1e-6,
+            job.out.display()
         );
-        eprintln!(
-            "{:.3} M rays ({:.3} M camera, {:.3} M shadow, {:.3} M reflected, {:.3} M refracted): {:.2} M rays/s",
-            r.total() as f64 * 1e-6,
-            r.camera as f64 * 1e-6,
-            r.shadow as f64 * 1e-6,
-            r.reflection as f64 * 1e-6,
-            r.refraction as f64 * 1e-6,
-            stats.rays_per_second() * 1e-6,
-        );
-        if stats.non_finite_samples > 0 {
-            eprintln!(
-                "warning: {} samples had non-finite radiance and were counted as black",
-                stats.non_finite_samples
-            );
-        }
-        eprintln!("wrote {}", out.display());
     }
     Ok(())
+}
+
+fn summary(job: &Job, accel: &dyn Accel, build_time: Duration, threads: usize, size: (u32, u32), stats: &RenderStats) {
+    let r = stats.rays;
+    eprintln!(
+        "rendered {}x{} at {} per pixel with {} ({}, built in {:.3} s) on {} in {:.3} s",
+        size.0,
+        size.1,
+        count(job.scene.film.samples_per_pixel, "sample", "samples"),
+        accel.kind(),
+        count(job.scene.primitives().len() as u64, "primitive", "primitives"),
+        build_time.as_secs_f64(),
+        count(threads as u64, "thread", "threads"),
+        stats.elapsed.as_secs_f64(),
+    );
+    eprintln!(
+        "{:.3} M rays ({:.3} M camera, {:.3} M shadow, {:.3} M reflected, {:.3} M refracted): {:.2} M rays/s",
+        r.total() as f64 * 1e-6,
+        r.camera as f64 * 1e-6,
+        r.shadow as f64 * 1e-6,
+        r.reflection as f64 * 1e-6,
+        r.refraction as f64 * 1e-6,
+        stats.rays_per_second() * 1e-6,
+    );
+    if stats.non_finite_samples > 0 {
+        eprintln!(
+            "warning: {} had non-finite radiance and were counted as black",
+            count(stats.non_finite_samples, "sample", "samples")
+        );
+    }
+    if !job.aovs.is_empty() {
+        let names: Vec<&str> = job.aovs.iter().map(|a| a.name()).collect();
+        eprintln!("with AOVs {} in the same file", names.join(", "));
+    }
+    eprintln!("wrote {}", job.out.display());
 }

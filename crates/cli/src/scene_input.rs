@@ -23,6 +23,19 @@ pub fn load(scene: Option<&Path>) -> Result<LoadedScene> {
     Ok(loaded)
 }
 
+/// Warns when the scene has nothing to render (its image is only background) or nothing
+/// that lights it (only emitting surfaces and ambient light show).
+pub fn warn_if_empty(scene: &whitted_render::Scene) {
+    if scene.primitives().is_empty() {
+        eprintln!("warning: the scene has no primitives: the image shows only the background");
+    }
+    if scene.lights().is_empty() {
+        eprintln!(
+            "warning: the scene has no lights: only emitting surfaces, ambient light and the background show"
+        );
+    }
+}
+
 /// The default output: the file's `film.output`, else `whitted.png` for the default
 /// scene, else the scene's name with `.png`.
 pub fn default_output(scene: Option<&Path>, from_file: Option<&Path>) -> PathBuf {

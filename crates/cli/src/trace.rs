@@ -1,16 +1,45 @@
 //! `whitted trace`: ray queries from a .npy file for other programs.
 
 use crate::args::{TraceArgs, build_params};
+use crate::output::check_writable;
 use crate::scene_input::{load, pool};
-use anyhow::Result;
+use crate::text::count;
+use anyhow::{Context, Result};
 use rayon::prelude::*;
+use std::io::{Read, Write};
+use std::path::Path;
 use std::time::Instant;
 use whitted_accel::build;
-use whitted_formats::npy;
+use whitted_formats::npy::{self, RayDtype};
+use whitted_geom::Ray;
+
+/// Whether `path` is `-`: standard input or output.
+fn is_std(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// The rays of `path`, or of standard input for `-`, with a note when they were float64.
+fn read_rays(path: &Path, quiet: bool) -> Result<Vec<Ray>> {
+    let (name, bytes) = if is_std(path) {
+        let mut bytes = Vec::new();
+        std::io::stdin().lock().read_to_end(&mut bytes).context("cannot read the rays from standard input")?;
+        (Path::new("<stdin>"), bytes)
+    } else {
+        (path, std::fs::read(path).map_err(|e| whitted_formats::FormatError::io(path, &e))?)
+    };
+    let (rays, dtype) = npy::parse_rays(&bytes, name)?;
+    if dtype == RayDtype::F64 && !quiet {
+        eprintln!("note: {} holds float64 rays; whitted traces them rounded to float32", name.display());
+    }
+    Ok(rays)
+}
 
 pub fn run(a: &TraceArgs) -> Result<()> {
     let params = build_params(&a.params)?;
-    let rays = npy::read_rays(&a.rays)?;
+    if !is_std(&a.output) {
+        check_writable(&a.output)?;
+    }
+    let rays = read_rays(&a.rays, a.quiet)?;
     let loaded = load(Some(&a.input))?;
     let mut b = loaded.builder;
     if let Some(t) = a.triangle_test {
@@ -22,9 +51,16 @@ pub fn run(a: &TraceArgs) -> Result<()> {
     let accel = pool.install(|| build(a.accel, scene.primitives().clone(), &params));
     let built = start.elapsed();
     let start = Instant::now();
+    let out_name = if is_std(&a.output) { Path::new("<stdout>") } else { a.output.as_path() };
     let hits = if a.occluded {
         let occ: Vec<u8> = pool.install(|| rays.par_iter().map(|r| u8::from(accel.occluded(r))).collect());
-        npy::write_occluded(&a.output, &occ)?;
+        if is_std(&a.output) {
+            let mut out = std::io::stdout().lock();
+            npy::write_occluded_to(&mut out, out_name, &occ)?;
+            out.flush()?;
+        } else {
+            npy::write_occluded(&a.output, &occ)?;
+        }
         occ.iter().filter(|&&o| o == 1).count()
     } else {
         let rows: Vec<[f64; 4]> = pool.install(|| {
@@ -35,23 +71,29 @@ pub fn run(a: &TraceArgs) -> Result<()> {
                 })
                 .collect()
         });
-        npy::write_hits(&a.output, &rows)?;
+        if is_std(&a.output) {
+            let mut out = std::io::stdout().lock();
+            npy::write_hits_to(&mut out, out_name, &rows)?;
+            out.flush()?;
+        } else {
+            npy::write_hits(&a.output, &rows)?;
+        }
         rows.iter().filter(|r| r[3] >= 0.0).count()
     };
     let traced = start.elapsed();
     if !a.quiet {
         eprintln!(
-            "{} rays, {} {} with {} ({} primitives, built in {:.3} s) in {:.3} s on {} threads: {:.2} M rays/s; wrote {}",
-            rays.len(),
+            "{}, {} {} with {} ({}, built in {:.3} s) in {:.3} s on {}: {:.2} M rays/s; wrote {}",
+            count(rays.len() as u64, "ray", "rays"),
             hits,
             if a.occluded { "occluded" } else { "hit" },
             a.accel,
-            scene.primitives().len(),
+            count(scene.primitives().len() as u64, "primitive", "primitives"),
             built.as_secs_f64(),
             traced.as_secs_f64(),
-            pool.current_num_threads(),
+            count(pool.current_num_threads() as u64, "thread", "threads"),
             rays.len() as f64 / traced.as_secs_f64().max(1e-9) * 1e-6,
-            a.output.display()
+            out_name.display()
         );
     }
     Ok(())

@@ -123,7 +123,7 @@ fn malformed_ray_files_exit_1_with_a_clear_message() {
     let cases = [
         (
             "f64.npy",
-            "expected a float32 array of shape (N, 8): rows of ox oy oz tmin dx dy dz tmax, found float64 (3, 4)",
+            "expected a float32 or float64 array of shape (N, 8): rows of ox oy oz tmin dx dy dz tmax, found float64 (3, 4)",
         ),
         ("u8.npy", "found uint8 (3,)"),
         ("truncated.npy", "truncated"),

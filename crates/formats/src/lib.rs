@@ -1,10 +1,28 @@
-//! Readers and writers of whitted: the TOML scene format, OBJ/MTL and PLY meshes
-//! (optionally gzipped), and PNG, OpenEXR and PFM images.
+//! Readers and writers of whitted: its TOML scene format, pbrt-v4 scenes, glTF 2.0
+//! (`.gltf`, `.glb`), OBJ/MTL and PLY meshes (optionally gzipped); PNG, OpenEXR (also one
+//! file of the image with its AOVs as named channels) and PFM images; NumPy `.npy` arrays
+//! of rays, hits and triangles; and cost heatmaps with their legends.
 //!
 //! Every reader returns a typed [`FormatError`] that names the file, and the line and
 //! column where there is one, with what was expected; none panics on bad input.
+//! [`load_input`] picks the reader by extension (see [`INPUT_FORMATS`]).
+//!
+//! ```
+//! use std::path::Path;
+//! use whitted_formats::{load_input, parse_scene};
+//!
+//! // A scene from text, located errors included.
+//! let text = "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n[[objects]]\ntype = \"spheer\"\n";
+//! let err = parse_scene(text, Path::new("inline.toml")).unwrap_err().to_string();
+//! assert!(err.starts_with("inline.toml:5:8"), "{err}");
+//!
+//! // Any supported file by its extension; an unknown one lists what is read.
+//! let err = load_input(Path::new("model.stl")).unwrap_err().to_string();
+//! assert!(err.contains(".toml, .pbrt, .gltf, .glb, .obj or .ply"), "{err}");
+//! ```
 #![deny(missing_docs)]
 
+pub mod aov_exr;
 pub mod error;
 mod gltf_check;
 pub mod gltf_scene;
@@ -21,4 +39,4 @@ pub mod scene;
 pub use error::{FormatError, Location, Warnings};
 pub use image_io::{ImageFormat, write_image};
 pub use mesh_file::{MeshGeometry, read_mesh_geometry};
-pub use scene::{LoadedScene, load_input, load_scene, parse_scene, scene_for_mesh};
+pub use scene::{INPUT_FORMATS, LoadedScene, load_input, load_scene, parse_scene, scene_for_mesh};

@@ -1,12 +1,12 @@
 //! NumPy `.npy` arrays of rays and hits, for `whitted trace` and the benchmarks.
 //!
-//! Rays are a float32 array of shape (N, 8), one row `ox oy oz tmin dx dy dz tmax` per ray
+//! Rays are a float32 (or float64, rounded on reading) array of shape (N, 8), one row `ox oy oz tmin dx dy dz tmax` per ray
 //! (Embree's `RTCRay` layout). Hits are a float64 array of shape (N, 4), `t u v prim`, with
 //! t = +∞ and prim = −1 on a miss; occlusion answers are a uint8 array of shape (N,).
 
 use crate::error::FormatError;
 use npyz::{DType, TypeChar, WriterBuilder};
-use std::io::BufWriter;
+use std::io::{BufWriter, Write};
 use std::path::Path;
 use whitted_geom::{Ray, Vec3};
 
@@ -33,20 +33,43 @@ fn shape_text(shape: &[u64]) -> String {
     }
 }
 
-/// Reads a (N, 8) float32 ray array.
+/// The element type a ray array was stored in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RayDtype {
+    /// float32, whitted's own precision.
+    F32,
+    /// float64, rounded to float32 on reading.
+    F64,
+}
+
+/// Reads a (N, 8) float32 or float64 ray array (float64 is rounded to float32).
 ///
 /// # Errors
-/// The file cannot be read, is not an `.npy` array, has another dtype or shape, is in
-/// Fortran order, or holds fewer values than its header says.
+/// As [`parse_rays`], or the file cannot be read.
 pub fn read_rays(path: &Path) -> Result<Vec<Ray>, FormatError> {
     let bytes = std::fs::read(path).map_err(|e| FormatError::io(path, &e))?;
-    let npy = npyz::NpyFile::new(&bytes[..])
+    Ok(parse_rays(&bytes, path)?.0)
+}
+
+/// Reads a (N, 8) ray array from the bytes of a `.npy` file, rows `ox oy oz tmin dx dy dz
+/// tmax`, in float32 or float64 (rounded to float32; the second value says which it was).
+/// `path` names the input in messages.
+///
+/// # Errors
+/// Not an `.npy` array, another dtype or shape, Fortran order, or fewer values than its
+/// header says.
+pub fn parse_rays(bytes: &[u8], path: &Path) -> Result<(Vec<Ray>, RayDtype), FormatError> {
+    let npy = npyz::NpyFile::new(bytes)
         .map_err(|e| FormatError::invalid(path, format!("not a NumPy .npy array: {e}")))?;
-    let expected = "expected a float32 array of shape (N, 8): rows of ox oy oz tmin dx dy dz tmax";
+    let expected = "expected a float32 or float64 array of shape (N, 8): rows of ox oy oz tmin dx dy dz tmax";
     let dtype = npy.dtype();
-    let is_f32 = matches!(&dtype, DType::Plain(t) if t.type_char() == TypeChar::Float && t.size_field() == 4);
+    let float_size = match &dtype {
+        DType::Plain(t) if t.type_char() == TypeChar::Float => Some(t.size_field()),
+        _ => None,
+    };
     let shape = npy.shape().to_vec();
-    if !is_f32 || shape.len() != 2 || shape[1] != 8 {
+    let kind = if float_size == Some(8) { RayDtype::F64 } else { RayDtype::F32 };
+    if !matches!(float_size, Some(4 | 8)) || shape.len() != 2 || shape[1] != 8 {
         return Err(FormatError::invalid(
             path,
             format!("{expected}, found {} {}", describe(&dtype), shape_text(&shape)),
@@ -60,25 +83,30 @@ pub fn read_rays(path: &Path) -> Result<Vec<Ray>, FormatError> {
     }
     // Never trust the header: the data must be in the file before anything is allocated.
     let n = shape[0] as usize;
-    if (n as u128) * 32 > bytes.len() as u128 {
+    let row_bytes = if kind == RayDtype::F64 { 64 } else { 32 };
+    if (n as u128) * row_bytes > bytes.len() as u128 {
         return Err(FormatError::invalid(
             path,
             format!("the header says {n} rays but the file is truncated"),
         ));
     }
-    let values: Vec<f32> = npy
-        .into_vec()
-        .map_err(|e| FormatError::invalid(path, format!("the file is truncated or corrupt: {e}")))?;
+    let corrupt = |e: std::io::Error| FormatError::invalid(path, format!("the file is truncated or corrupt: {e}"));
+    let values: Vec<f32> = match kind {
+        RayDtype::F32 => npy.into_vec().map_err(corrupt)?,
+        // Rounding to nearest, as NumPy's astype(np.float32) does.
+        RayDtype::F64 => npy.into_vec::<f64>().map_err(corrupt)?.into_iter().map(|v| v as f32).collect(),
+    };
     if values.len() != n * 8 {
         return Err(FormatError::invalid(
             path,
             format!("the header says {n} rays but the file holds {} values", values.len()),
         ));
     }
-    Ok(values
+    let rays = values
         .chunks_exact(8)
         .map(|r| Ray::with_interval(Vec3::new(r[0], r[1], r[2]), Vec3::new(r[4], r[5], r[6]), r[3], r[7]))
-        .collect())
+        .collect();
+    Ok((rays, kind))
 }
 
 fn io(path: &Path, e: std::io::Error) -> FormatError {
@@ -92,10 +120,20 @@ fn write_array<T: npyz::AutoSerialize>(
     values: impl IntoIterator<Item = T>,
 ) -> Result<(), FormatError> {
     let file = BufWriter::new(std::fs::File::create(path).map_err(|e| io(path, e))?);
+    write_array_to(file, path, shape, values)
+}
+
+/// Writes `values` as an array of shape `shape` to `out`; `path` names it in messages.
+fn write_array_to<T: npyz::AutoSerialize, W: Write>(
+    out: W,
+    path: &Path,
+    shape: &[u64],
+    values: impl IntoIterator<Item = T>,
+) -> Result<(), FormatError> {
     let mut w = npyz::WriteOptions::new()
         .default_dtype()
         .shape(shape)
-        .writer(file)
+        .writer(out)
         .begin_nd()
         .map_err(|e| io(path, e))?;
     for v in values {
@@ -132,12 +170,30 @@ pub fn write_hits(path: &Path, hits: &[[f64; 4]]) -> Result<(), FormatError> {
     write_array(path, &[hits.len() as u64, 4], hits.iter().flatten().copied())
 }
 
+/// Writes hits as [`write_hits`] does, to `out` (standard output, say); `name` names it in
+/// messages.
+///
+/// # Errors
+/// `out` cannot be written.
+pub fn write_hits_to(out: impl Write, name: &Path, hits: &[[f64; 4]]) -> Result<(), FormatError> {
+    write_array_to(out, name, &[hits.len() as u64, 4], hits.iter().flatten().copied())
+}
+
 /// Writes occlusion answers as a (N,) uint8 array.
 ///
 /// # Errors
 /// The file cannot be written.
 pub fn write_occluded(path: &Path, occluded: &[u8]) -> Result<(), FormatError> {
     write_array(path, &[occluded.len() as u64], occluded.iter().copied())
+}
+
+/// Writes occlusion answers as [`write_occluded`] does, to `out`; `name` names it in
+/// messages.
+///
+/// # Errors
+/// `out` cannot be written.
+pub fn write_occluded_to(out: impl Write, name: &Path, occluded: &[u8]) -> Result<(), FormatError> {
+    write_array_to(out, name, &[occluded.len() as u64], occluded.iter().copied())
 }
 
 /// Reads an array of any shape whose elements are `T`, after checking the file holds as
@@ -194,12 +250,27 @@ mod tests {
     }
 
     #[test]
+    fn float64_rays_are_rounded_to_float32() {
+        let p = temp("rays64.npy");
+        let row = [0.1f64, 2.0, 3.0, 0.0, 0.0, 0.0, -1.0, f64::INFINITY];
+        write_array(&p, &[2, 8], row.iter().chain(&row).copied()).unwrap();
+        let (rays, kind) = parse_rays(&std::fs::read(&p).unwrap(), &p).unwrap();
+        assert_eq!(kind, RayDtype::F64);
+        let want = Ray::with_interval(Vec3::new(0.1, 2.0, 3.0), Vec3::new(0.0, 0.0, -1.0), 0.0, f32::INFINITY);
+        assert_eq!(rays, vec![want; 2]);
+        let mut out = Vec::new();
+        write_hits_to(&mut out, Path::new("<stdout>"), &[[1.0, 0.5, 0.25, 7.0]]).unwrap();
+        let hits = npyz::NpyFile::new(&out[..]).unwrap().into_vec::<f64>().unwrap();
+        assert_eq!(hits, [1.0, 0.5, 0.25, 7.0]);
+    }
+
+    #[test]
     fn wrong_dtype_shape_and_truncation_are_named() {
         let p = temp("hits.npy");
         write_hits(&p, &[[1.0, 0.0, 0.0, 3.0]]).unwrap();
         let e = read_rays(&p).unwrap_err().to_string();
         assert!(
-            e.contains("expected a float32 array of shape (N, 8)") && e.contains("found float64 (1, 4)"),
+            e.contains("expected a float32 or float64 array of shape (N, 8)") && e.contains("found float64 (1, 4)"),
             "{e}"
         );
         let p = temp("occ.npy");

@@ -9,7 +9,7 @@ use crate::scene::Scene;
 use crate::tiles::{RenderOptions, render_tiles};
 use glam::{Vec2, Vec3};
 use std::str::FromStr;
-use whitted_accel::Accel;
+use whitted_accel::{Accel, TraversalCounters};
 
 /// What to write per pixel.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -71,6 +71,30 @@ pub struct AovImage {
     pub data: AovData,
 }
 
+/// Several AOVs of one pass over the same rectangle; the ones not asked for are `None`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AovLayers {
+    /// The pixels they cover.
+    pub window: CropWindow,
+    /// Distances (+∞ on a miss).
+    pub depth: Option<Vec<f32>>,
+    /// Unit shading normals facing the camera (zero on a miss).
+    pub normal: Option<Vec<Vec3>>,
+    /// Primitive ids, `u32::MAX` on a miss.
+    pub prim: Option<Vec<u32>>,
+    /// Traversal work of all the pixel's rays: nodes (or cells) visited and primitives tested.
+    pub cost: Option<Vec<TraversalCounters>>,
+}
+
+/// The values of every AOV at one pixel (those not asked for stay at their default).
+#[derive(Clone, Copy, Default)]
+struct PixelAovs {
+    depth: f32,
+    normal: Vec3,
+    prim: u32,
+    cost: TraversalCounters,
+}
+
 /// Renders `aov` of `scene`. Depth, normal and primitive id come from one camera ray
 /// through each pixel centre; the cost counts the work of the full Whitted render of each
 /// pixel, all samples included, so it is deterministic like the image.
@@ -84,59 +108,71 @@ pub fn render_aov(
     options: &RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(AovImage, RayCounts), SceneError> {
+    let (layers, counts) = render_aovs(scene, accel, &[aov], options, progress)?;
+    let data = match aov {
+        Aov::Depth => AovData::Depth(layers.depth.unwrap_or_default()),
+        Aov::Normal => AovData::Normal(layers.normal.unwrap_or_default()),
+        Aov::Prim => AovData::Prim(layers.prim.unwrap_or_default()),
+        Aov::Cost => AovData::Cost(layers.cost.unwrap_or_default().iter().map(TraversalCounters::total).collect()),
+    };
+    Ok((AovImage { window: layers.window, data }, counts))
+}
+
+/// Renders every AOV in `aovs` in one pass over the pixels, as [`render_aov`] renders one:
+/// the camera ray through each pixel centre is traced once for depth, normal and id.
+///
+/// # Errors
+/// A crop window outside the image.
+pub fn render_aovs(
+    scene: &Scene,
+    accel: &dyn Accel,
+    aovs: &[Aov],
+    options: &RenderOptions,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(AovLayers, RayCounts), SceneError> {
     let window = options.crop.unwrap_or_else(|| scene.film.full_window());
     scene.film.check_crop(&window)?;
-    let (w, h) = (scene.film.width, scene.film.height);
-    let centre_ray =
-        |x: u32, y: u32| scene.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), w, h);
-    let ts = options.tile_size;
-    let (data, counts) = match aov {
-        Aov::Depth => {
-            let (v, c) = render_tiles(window, ts, progress, |x, y, counts| {
-                counts.camera += 1;
-                let r = centre_ray(x, y);
-                accel.closest_hit(&r).map_or(f32::INFINITY, |hit| hit.t * r.dir.length())
-            });
-            (AovData::Depth(v), c)
-        }
-        Aov::Normal => {
-            let (v, c) = render_tiles(window, ts, progress, |x, y, counts| {
-                counts.camera += 1;
-                let r = centre_ray(x, y);
-                accel.closest_hit(&r).map_or(Vec3::ZERO, |hit| {
+    let wants = |a| aovs.contains(&a);
+    let centre_hit = wants(Aov::Depth) || wants(Aov::Normal) || wants(Aov::Prim);
+    let (want_normal, want_cost) = (wants(Aov::Normal), wants(Aov::Cost));
+    let film = scene.film;
+    let (w, h, spp, seed) = (film.width, film.height, film.samples_per_pixel, scene.settings.seed);
+    let integrator = Whitted::new(scene, accel);
+    let (px, counts) = render_tiles(window, options.tile_size, progress, |x, y, counts| {
+        let mut out = PixelAovs { depth: f32::INFINITY, prim: u32::MAX, ..PixelAovs::default() };
+        if centre_hit {
+            counts.camera += 1;
+            let r = scene.camera.generate_ray(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), w, h);
+            if let Some(hit) = accel.closest_hit(&r) {
+                out.depth = hit.t * r.dir.length();
+                out.prim = hit.prim;
+                if want_normal {
                     let n = scene.interaction(&r, &hit).ns;
-                    if n.dot(r.dir) > 0.0 { -n } else { n }
-                })
-            });
-            (AovData::Normal(v), c)
-        }
-        Aov::Prim => {
-            let (v, c) = render_tiles(window, ts, progress, |x, y, counts| {
-                counts.camera += 1;
-                accel.closest_hit(&centre_ray(x, y)).map_or(u32::MAX, |hit| hit.prim)
-            });
-            (AovData::Prim(v), c)
-        }
-        Aov::Cost => {
-            let integrator = Whitted::new(scene, accel);
-            let film = scene.film;
-            let spp = film.samples_per_pixel;
-            let seed = scene.settings.seed;
-            let (v, c) = render_tiles(window, ts, progress, |x, y, counts| {
-                let mut q = CountedQueries::default();
-                for s in 0..spp {
-                    let mut rng = Rng::for_pixel_sample(x, y, s, seed);
-                    let u = stratified(s, spp, rng.next_vec2());
-                    let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + film.filter.sample_offset(u);
-                    let ray = scene.camera.generate_ray(p, w, h);
-                    let _ = integrator.radiance_with(&ray, &mut rng, counts, &mut q);
+                    out.normal = if n.dot(r.dir) > 0.0 { -n } else { n };
                 }
-                q.0.total()
-            });
-            (AovData::Cost(v), c)
+            }
         }
+        if want_cost {
+            let mut q = CountedQueries::default();
+            for s in 0..spp {
+                let mut rng = Rng::for_pixel_sample(x, y, s, seed);
+                let u = stratified(s, spp, rng.next_vec2());
+                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + film.filter.sample_offset(u);
+                let ray = scene.camera.generate_ray(p, w, h);
+                let _ = integrator.radiance_with(&ray, &mut rng, counts, &mut q);
+            }
+            out.cost = q.0;
+        }
+        out
+    });
+    let layers = AovLayers {
+        window,
+        depth: wants(Aov::Depth).then(|| px.iter().map(|p| p.depth).collect()),
+        normal: wants(Aov::Normal).then(|| px.iter().map(|p| p.normal).collect()),
+        prim: wants(Aov::Prim).then(|| px.iter().map(|p| p.prim).collect()),
+        cost: wants(Aov::Cost).then(|| px.iter().map(|p| p.cost).collect()),
     };
-    Ok((AovImage { window, data }, counts))
+    Ok((layers, counts))
 }
 
 #[cfg(test)]
@@ -174,5 +210,24 @@ mod tests {
         assert!(c[centre] > c[0] && c[0] > 0, "{} {}", c[centre], c[0]);
         assert_eq!("cost".parse::<Aov>(), Ok(Aov::Cost));
         assert!("albedo".parse::<Aov>().is_err());
+    }
+
+    #[test]
+    fn one_pass_of_every_aov_equals_one_pass_each() {
+        let s = scene();
+        let accel = build(AccelKind::Bvh, s.primitives().clone(), &BuildParams::default());
+        let opts = RenderOptions { crop: Some(CropWindow { x0: 3, y0: 2, x1: 17, y1: 9 }), tile_size: 5 };
+        let all = [Aov::Depth, Aov::Normal, Aov::Prim, Aov::Cost];
+        let (layers, _) = render_aovs(&s, accel.as_ref(), &all, &opts, &|_| {}).unwrap();
+        let one = |a| render_aov(&s, accel.as_ref(), a, &opts, &|_| {}).unwrap().0.data;
+        assert_eq!(AovData::Depth(layers.depth.clone().unwrap()), one(Aov::Depth));
+        assert_eq!(AovData::Normal(layers.normal.unwrap()), one(Aov::Normal));
+        assert_eq!(AovData::Prim(layers.prim.unwrap()), one(Aov::Prim));
+        let cost = layers.cost.unwrap();
+        assert_eq!(AovData::Cost(cost.iter().map(TraversalCounters::total).collect()), one(Aov::Cost));
+        assert!(cost.iter().all(|c| c.nodes > 0) && cost.iter().any(|c| c.primitives > 0));
+        let (only_depth, _) = render_aovs(&s, accel.as_ref(), &[Aov::Depth], &opts, &|_| {}).unwrap();
+        assert!(only_depth.normal.is_none() && only_depth.cost.is_none());
+        assert_eq!(only_depth.depth, layers.depth);
     }
 }

@@ -39,7 +39,7 @@ pub mod scene;
 pub mod texture;
 pub mod tiles;
 
-pub use aov::{Aov, AovData, AovImage, render_aov};
+pub use aov::{Aov, AovData, AovImage, AovLayers, render_aov, render_aovs};
 pub use camera::{Camera, Projection};
 pub use error::SceneError;
 pub use film::{CropWindow, Film, FilmSettings, Filter};

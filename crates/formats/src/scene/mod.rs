@@ -749,16 +749,38 @@ pub fn scene_for_mesh(path: &Path) -> Result<LoadedScene, FormatError> {
     Ok(LoadedScene { builder, output: None, exposure: 0.0, warnings })
 }
 
+/// The input formats [`load_input`] reads, as a user would type them.
+pub const INPUT_FORMATS: &str =
+    ".toml, .pbrt, .gltf, .glb, .obj or .ply (.toml, .pbrt, .obj and .ply may also be gzipped, .gz)";
+
 /// Reads a scene file (`.toml`, pbrt-v4 `.pbrt`, glTF 2.0 `.gltf`/`.glb`) or a bare mesh
-/// file (`.obj`, `.ply`, optionally `.gz`).
+/// file (`.obj`, `.ply`); all but glTF optionally `.gz`.
 ///
 /// # Errors
-/// As [`load_scene`] and [`scene_for_mesh`].
+/// The extension is none of [`INPUT_FORMATS`], the file is empty, or as [`load_scene`]
+/// and [`scene_for_mesh`].
 pub fn load_input(path: &Path) -> Result<LoadedScene, FormatError> {
-    match crate::io::format_extension(path).as_deref() {
-        Some("obj" | "ply") => scene_for_mesh(path),
-        Some("pbrt") => crate::pbrt::load_pbrt(path),
-        Some("gltf" | "glb") => crate::gltf_scene::load_gltf(path),
-        _ => load_scene(path),
+    let ext = crate::io::format_extension(path);
+    let gz = crate::io::is_gzip(path);
+    let read: fn(&Path) -> Result<LoadedScene, FormatError> = match ext.as_deref() {
+        Some("toml") => load_scene,
+        Some("obj" | "ply") => scene_for_mesh,
+        Some("pbrt") => crate::pbrt::load_pbrt,
+        Some("gltf" | "glb") if !gz => crate::gltf_scene::load_gltf,
+        _ => {
+            let found = match &ext {
+                Some(e) => format!("\".{e}{}\"", if gz { ".gz" } else { "" }),
+                None => "no extension".to_owned(),
+            };
+            return Err(FormatError::invalid(
+                path,
+                format!("unknown input format ({found}): whitted reads {INPUT_FORMATS}"),
+            ));
+        }
+    };
+    // An empty file is a mistake in every format (an empty TOML would render black).
+    if std::fs::metadata(path).is_ok_and(|m| m.is_file() && m.len() == 0) {
+        return Err(FormatError::invalid(path, "the file is empty (0 bytes): there is no scene in it"));
     }
+    read(path)
 }

@@ -1,0 +1,137 @@
+//! The build settings [`BuildParams::set`] accepts, with their ranges and meaning, and
+//! each one's current value: what `whitted info --params` and the `--param` errors list.
+
+use crate::{BuildParams, BvhLayout, BvhSplit};
+
+/// One build setting.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ParamInfo {
+    /// The name, `structure.field`.
+    pub name: &'static str,
+    /// The values accepted.
+    pub values: &'static str,
+    /// What it changes.
+    pub meaning: &'static str,
+}
+
+const fn p(name: &'static str, values: &'static str, meaning: &'static str) -> ParamInfo {
+    ParamInfo { name, values, meaning }
+}
+
+/// Every build setting, in the order `docs/accel.md` lists them.
+pub const PARAMS: &[ParamInfo] = &[
+    p("bvh.split", "sah, middle or equal", "how a BVH node is split: binned SAH, the middle of the largest axis, or equal counts"),
+    p("bvh.bins", "2 to 32", "SAH bins per axis"),
+    p("bvh.t_trav", "a number ≥ 0", "the SAH cost of visiting a node, relative to t_isect"),
+    p("bvh.t_isect", "a number > 0", "the SAH cost of one primitive test"),
+    p("bvh.leaf_size", "1 to 1048576", "nodes with at most this many primitives are always leaves"),
+    p("bvh.layout", "binary or wide4", "the tree queries walk: binary nodes, or 4-wide SIMD nodes"),
+    p("kdtree.t_trav", "a number ≥ 0", "the SAH cost of visiting a node"),
+    p("kdtree.t_isect", "a number > 0", "the SAH cost of one primitive test"),
+    p("kdtree.empty_bonus", "0 to 1", "b_e: the fraction of the cost waived when one side of a split is empty"),
+    p("kdtree.leaf_size", "1 to 1048576", "nodes with at most this many primitives are always leaves"),
+    p("kdtree.max_depth", "auto or 0 to 64", "the depth limit; auto is round(8 + 1.3·log₂ N)"),
+    p("kdtree.max_bad_refines", "0 to 64", "splits along a path that may fail to lower the cost before splitting stops"),
+    p(
+        "kdtree.max_references_per_primitive",
+        "1 to 1024",
+        "the bound on primitive references, as a multiple of the primitive count",
+    ),
+    p("grid.density", "a number ≥ 0.001", "λ: cells per primitive"),
+    p("grid.max_resolution", "1 to 4096", "the most cells along one axis"),
+    p("grid.max_cells", "1 to 1073741824", "the most cells in all"),
+    p(
+        "grid.max_references_per_primitive",
+        "1 to 4096",
+        "the most primitive references, as a multiple of the primitive count (plus a million)",
+    ),
+];
+
+/// The names of [`PARAMS`], comma-separated, for messages.
+#[must_use]
+pub fn param_names() -> String {
+    PARAMS.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+}
+
+impl BuildParams {
+    /// The value of setting `name` as [`BuildParams::set`] accepts it (`None` for a name
+    /// that is not in [`PARAMS`]).
+    #[must_use]
+    pub fn get(&self, name: &str) -> Option<String> {
+        let (b, k, g) = (&self.bvh, &self.kdtree, &self.grid);
+        Some(match name {
+            "bvh.split" => match b.split {
+                BvhSplit::Sah => "sah".into(),
+                BvhSplit::Middle => "middle".into(),
+                BvhSplit::EqualCounts => "equal".into(),
+            },
+            "bvh.bins" => b.bins.to_string(),
+            "bvh.t_trav" => b.t_trav.to_string(),
+            "bvh.t_isect" => b.t_isect.to_string(),
+            "bvh.leaf_size" => b.leaf_size.to_string(),
+            "bvh.layout" => match b.layout {
+                BvhLayout::Binary => "binary".into(),
+                BvhLayout::Wide4 => "wide4".into(),
+            },
+            "kdtree.t_trav" => k.t_trav.to_string(),
+            "kdtree.t_isect" => k.t_isect.to_string(),
+            "kdtree.empty_bonus" => k.empty_bonus.to_string(),
+            "kdtree.leaf_size" => k.leaf_size.to_string(),
+            "kdtree.max_depth" => k.max_depth.map_or_else(|| "auto".into(), |d| d.to_string()),
+            "kdtree.max_bad_refines" => k.max_bad_refines.to_string(),
+            "kdtree.max_references_per_primitive" => k.max_references_per_primitive.to_string(),
+            "grid.density" => g.density.to_string(),
+            "grid.max_resolution" => g.max_resolution.to_string(),
+            "grid.max_cells" => g.max_cells.to_string(),
+            "grid.max_references_per_primitive" => g.max_references_per_primitive.to_string(),
+            _ => return None,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_listed_setting_round_trips_through_set_and_get() {
+        for info in PARAMS {
+            let mut p = BuildParams::default();
+            let value = p.get(info.name).unwrap_or_else(|| panic!("{} has no value", info.name));
+            p.set(&format!("{}={value}", info.name)).unwrap_or_else(|e| panic!("{}: {e}", info.name));
+            assert_eq!(p.get(info.name), Some(value), "{}", info.name);
+        }
+        let mut p = BuildParams::default();
+        p.set("kdtree.max_depth=7").unwrap();
+        assert_eq!(p.get("kdtree.max_depth").as_deref(), Some("7"));
+        p.set("bvh.split=middle").unwrap();
+        assert_eq!(p.get("bvh.split").as_deref(), Some("middle"));
+    }
+
+    #[test]
+    fn every_setting_that_set_accepts_is_listed() {
+        // The names are the string patterns of the match in `BuildParams::set`.
+        let source = include_str!("lib.rs");
+        let set = &source[source.find("pub fn set(").expect("BuildParams::set")..];
+        let set = &set[..set.find("\n    }\n").expect("the end of set")];
+        let names: Vec<&str> = set
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix('"')?.split_once("\" =>").map(|(n, _)| n))
+            .filter(|n| n.contains('.'))
+            .collect();
+        assert!(names.len() >= 17, "{names:?}");
+        for n in &names {
+            assert!(PARAMS.iter().any(|p| p.name == *n), "{n} is not in PARAMS");
+        }
+        assert_eq!(names.len(), PARAMS.len(), "{names:?}");
+    }
+
+    #[test]
+    fn an_unknown_setting_lists_the_valid_names() {
+        let e = BuildParams::default().set("bvh.foo=1").unwrap_err().to_string();
+        assert!(e.contains("unknown build setting \"bvh.foo\"") && e.contains("bvh.leaf_size"), "{e}");
+        assert!(!e.contains("BuildParams::set"), "{e}");
+        let e = BuildParams::default().set("bvh.bins=100").unwrap_err().to_string();
+        assert_eq!(e, "bvh.bins: cannot use \"100\" (expected 2 to 32)");
+    }
+}
