@@ -40,3 +40,8 @@ pub use error::{FormatError, Location, Warnings};
 pub use image_io::{ImageFormat, write_image};
 pub use mesh_file::{MeshGeometry, read_mesh_geometry};
 pub use scene::{INPUT_FORMATS, LoadedScene, load_input, load_scene, parse_scene, scene_for_mesh};
+
+/// The README's library snippet, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;

@@ -92,7 +92,7 @@ pub fn moller_trumbore(ray: &Ray, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> O
 /// ray onto the +z axis (Woop, Benthin & Wald 2013, "Watertight Ray/Triangle
 /// Intersection", JCGT 2(1), §3, fig. 5 lines 1–14).
 ///
-/// The paper also swaps kx and ky when d[kz] < 0, to keep the triangle's winding for
+/// The paper also swaps kx and ky when d\[kz\] < 0, to keep the triangle's winding for
 /// back-face culling. Both faces count here, and the swap only negates U, V, W, the
 /// determinant and T together (exactly: a − b = −(b − a) in IEEE arithmetic), so t, u
 /// and v are the same without it.
