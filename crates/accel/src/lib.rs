@@ -78,9 +78,9 @@ mod validate;
 pub use brute::BruteForce;
 pub use bvh::{Bvh, BvhLayout, BvhParams, BvhSplit};
 pub use counters::{Counter, NoCounter, TraversalCounters};
-pub use param_list::{PARAMS, ParamInfo, param_names};
 pub use grid::{Grid, GridParams};
 pub use kdtree::{KdParams, KdTree};
+pub use param_list::{PARAMS, ParamInfo, param_names};
 pub use primitive::{Hit, Primitive, PrimitiveError, PrimitiveSet, RayQuery};
 pub use stats::AccelStats;
 pub use validate::ValidationError;
@@ -255,7 +255,9 @@ impl BuildParams {
                 self.kdtree.empty_bonus = float(0.0).ok().filter(|b| *b <= 1.0).ok_or_else(bad)?
             }
             "kdtree.leaf_size" => self.kdtree.leaf_size = int(1, 1 << 20)?,
-            "kdtree.max_depth" => self.kdtree.max_depth = if value == "auto" { None } else { Some(int(0, 64)?) },
+            "kdtree.max_depth" => {
+                self.kdtree.max_depth = if value == "auto" { None } else { Some(int(0, 64)?) }
+            }
             "kdtree.max_bad_refines" => self.kdtree.max_bad_refines = int(0, 64)? as u32,
             "kdtree.max_references_per_primitive" => self.kdtree.max_references_per_primitive = int(1, 1024)?,
             "grid.density" => self.grid.density = float(1e-3)?,

@@ -20,7 +20,11 @@ const fn p(name: &'static str, values: &'static str, meaning: &'static str) -> P
 
 /// Every build setting, in the order `docs/accel.md` lists them.
 pub const PARAMS: &[ParamInfo] = &[
-    p("bvh.split", "sah, middle or equal", "how a BVH node is split: binned SAH, the middle of the largest axis, or equal counts"),
+    p(
+        "bvh.split",
+        "sah, middle or equal",
+        "how a BVH node is split: binned SAH, the middle of the largest axis, or equal counts",
+    ),
     p("bvh.bins", "2 to 32", "SAH bins per axis"),
     p("bvh.t_trav", "a number ≥ 0", "the SAH cost of visiting a node, relative to t_isect"),
     p("bvh.t_isect", "a number > 0", "the SAH cost of one primitive test"),
@@ -28,10 +32,18 @@ pub const PARAMS: &[ParamInfo] = &[
     p("bvh.layout", "binary or wide4", "the tree queries walk: binary nodes, or 4-wide SIMD nodes"),
     p("kdtree.t_trav", "a number ≥ 0", "the SAH cost of visiting a node"),
     p("kdtree.t_isect", "a number > 0", "the SAH cost of one primitive test"),
-    p("kdtree.empty_bonus", "0 to 1", "b_e: the fraction of the cost waived when one side of a split is empty"),
+    p(
+        "kdtree.empty_bonus",
+        "0 to 1",
+        "b_e: the fraction of the cost waived when one side of a split is empty",
+    ),
     p("kdtree.leaf_size", "1 to 1048576", "nodes with at most this many primitives are always leaves"),
     p("kdtree.max_depth", "auto or 0 to 64", "the depth limit; auto is round(8 + 1.3·log₂ N)"),
-    p("kdtree.max_bad_refines", "0 to 64", "splits along a path that may fail to lower the cost before splitting stops"),
+    p(
+        "kdtree.max_bad_refines",
+        "0 to 64",
+        "splits along a path that may fail to lower the cost before splitting stops",
+    ),
     p(
         "kdtree.max_references_per_primitive",
         "1 to 1024",

@@ -208,7 +208,11 @@ mod tests {
         assert!(parse_crop("1,2,3").is_err() && parse_crop("3,2,1,4").is_err());
         assert!(parse_size("32768x8192").is_ok() && parse_size("32769x1").is_err());
         assert!(parse_size("32768x32768").unwrap_err().contains("at most 268435456 pixels"));
-        assert!(parse_exposure("-1.5").is_ok() && parse_exposure("inf").is_err() && parse_exposure("NaN").is_err());
+        assert!(
+            parse_exposure("-1.5").is_ok()
+                && parse_exposure("inf").is_err()
+                && parse_exposure("NaN").is_err()
+        );
         assert!(parse_positive("3").is_ok() && parse_positive("0").is_err() && parse_positive("-3").is_err());
     }
 }

@@ -106,9 +106,10 @@ fn progress_bar(kind: AccelKind, set: &RaySet, runs: u64) -> ProgressBar {
     if !std::io::stderr().is_terminal() {
         return ProgressBar::hidden();
     }
-    let style = ProgressStyle::with_template("{spinner} {msg:<28} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed")
-        .map(|s| s.progress_chars("=> "))
-        .unwrap_or_else(|_| ProgressStyle::default_bar());
+    let style =
+        ProgressStyle::with_template("{spinner} {msg:<28} [{bar:30}] {pos}/{len} runs, {elapsed} elapsed")
+            .map(|s| s.progress_chars("=> "))
+            .unwrap_or_else(|_| ProgressStyle::default_bar());
     ProgressBar::new(runs).with_style(style).with_message(format!("{kind} on {} rays", set.name))
 }
 

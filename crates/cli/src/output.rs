@@ -30,7 +30,11 @@ pub fn check_writable(path: &Path) -> Result<()> {
             let _ = std::fs::remove_file(&probe);
             Ok(())
         }
-        Err(e) => bail!("cannot write {}: the folder {} does not take new files ({e})", path.display(), folder.display()),
+        Err(e) => bail!(
+            "cannot write {}: the folder {} does not take new files ({e})",
+            path.display(),
+            folder.display()
+        ),
     }
 }
 

@@ -42,7 +42,8 @@ pub fn run(a: &RenderArgs) -> Result<()> {
 
     let window = a.crop.unwrap_or_else(|| scene.film.full_window());
     let pixels = u64::from(window.width()) * u64::from(window.height());
-    let passes = if job.aovs.is_empty() || ImageFormat::from_path(&job.out)? != ImageFormat::Exr { 1 } else { 2 };
+    let passes =
+        if job.aovs.is_empty() || ImageFormat::from_path(&job.out)? != ImageFormat::Exr { 1 } else { 2 };
     let bar = progress_bar(a.quiet, pixels * passes);
     let options = RenderOptions { crop: a.crop, tile_size: a.tile_size };
     if let [aov] = job.aovs[..]
@@ -61,11 +62,24 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             render_aovs(scene, accel.as_ref(), &job.aovs, &options, &|done| bar.set_position(pixels + done))
         })?;
         bar.finish_and_clear();
-        whitted_formats::aov_exr::write_exr_layers(&job.out, film.width(), film.height(), film.pixels(), &layers)
-            .context("cannot write the image")?;
+        whitted_formats::aov_exr::write_exr_layers(
+            &job.out,
+            film.width(),
+            film.height(),
+            film.pixels(),
+            &layers,
+        )
+        .context("cannot write the image")?;
     }
     if !a.quiet {
-        summary(&job, accel.as_ref(), build_time, pool.current_num_threads(), (film.width(), film.height()), &stats);
+        summary(
+            &job,
+            accel.as_ref(),
+            build_time,
+            pool.current_num_threads(),
+            (film.width(), film.height()),
+            &stats,
+        );
     }
     Ok(())
 }
@@ -179,7 +193,14 @@ fn one_aov(
     Ok(())
 }
 
-fn summary(job: &Job, accel: &dyn Accel, build_time: Duration, threads: usize, size: (u32, u32), stats: &RenderStats) {
+fn summary(
+    job: &Job,
+    accel: &dyn Accel,
+    build_time: Duration,
+    threads: usize,
+    size: (u32, u32),
+    stats: &RenderStats,
+) {
     let r = stats.rays;
     eprintln!(
         "rendered {}x{} at {} per pixel with {} ({}, built in {:.3} s) on {} in {:.3} s",

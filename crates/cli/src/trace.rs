@@ -22,7 +22,10 @@ fn is_std(path: &Path) -> bool {
 fn read_rays(path: &Path, quiet: bool) -> Result<Vec<Ray>> {
     let (name, bytes) = if is_std(path) {
         let mut bytes = Vec::new();
-        std::io::stdin().lock().read_to_end(&mut bytes).context("cannot read the rays from standard input")?;
+        std::io::stdin()
+            .lock()
+            .read_to_end(&mut bytes)
+            .context("cannot read the rays from standard input")?;
         (Path::new("<stdin>"), bytes)
     } else {
         (path, std::fs::read(path).map_err(|e| whitted_formats::FormatError::io(path, &e))?)

@@ -92,7 +92,8 @@ fn every_aov_and_the_image_in_one_exr() {
         assert_eq!((r[i], g[i], b[i]), (p.x, p.y, p.z), "pixel {i}");
     }
 
-    let (depth, nx, ny, nz) = (f32s(&c, "depth.Z"), f32s(&c, "normal.X"), f32s(&c, "normal.Y"), f32s(&c, "normal.Z"));
+    let (depth, nx, ny, nz) =
+        (f32s(&c, "depth.Z"), f32s(&c, "normal.X"), f32s(&c, "normal.Y"), f32s(&c, "normal.Z"));
     let (prim, nodes, prims) = (u32s(&c, "prim.id"), u32s(&c, "cost.nodes"), u32s(&c, "cost.prims"));
     let mut ids = std::collections::BTreeSet::new();
     for y in 0..6 {

@@ -81,11 +81,10 @@ fn usage_errors_exit_2() {
 #[test]
 fn bad_values_on_the_command_line_exit_1() {
     let dir = temp_dir("badvalues");
+    // Out-of-range flags are usage errors (exit 2): see tests/conventions.rs.
     for (args, expected) in [
-        (&["render", "--size", "100000x100000", "--quiet"][..], "100000x100000 is too large"),
-        (&["render", "--size", "64x48", "--crop", "0,0,65,10", "--quiet"], "inside the 64x48 image"),
-        (&["render", "--size", "64x48", "-o", "out.bmp", "--quiet"], "expected a .png, .exr or .pfm"),
-        (&["render", "--size", "64x48", "--max-depth", "65", "--quiet"], "max depth must be at most 64"),
+        (&["render", "--size", "64x48", "-o", "out.bmp", "--quiet"][..], "expected a .png, .exr or .pfm"),
+        (&["render", "--size", "64x48", "--param", "bvh.leaf_size=4", "-o", "out.tga"], "out.tga"),
     ] {
         let o = whitted(args, &dir);
         assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));

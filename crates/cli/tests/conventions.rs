@@ -29,11 +29,16 @@ fn unknown_input_extensions_and_empty_files_are_refused() {
     ] {
         check_rejected(file, &[], &["unknown input format", found, FORMATS]);
     }
-    for name in ["foo.stl", "empty.toml", "empty.pbrt", "empty.obj", "empty.ply", "empty.gltf", "empty.ply.gz"] {
+    for name in
+        ["foo.stl", "empty.toml", "empty.pbrt", "empty.obj", "empty.ply", "empty.gltf", "empty.ply.gz"]
+    {
         let file = dir.join(name);
         std::fs::write(&file, "").unwrap();
-        let expected: &[&str] =
-            if name == "foo.stl" { &["unknown input format"] } else { &[name, "the file is empty (0 bytes)"] };
+        let expected: &[&str] = if name == "foo.stl" {
+            &["unknown input format"]
+        } else {
+            &[name, "the file is empty (0 bytes)"]
+        };
         check_rejected(&file, &[], expected);
     }
 }
@@ -45,7 +50,10 @@ fn the_output_folder_is_checked_before_the_scene_is_read() {
     // A scene that takes long to load and render would show the same: the error comes
     // first, about the output, even when the scene itself is missing.
     for (out, expected) in [
-        ("/nonexistent_dir/x.png", "cannot write /nonexistent_dir/x.png: the folder /nonexistent_dir does not exist"),
+        (
+            "/nonexistent_dir/x.png",
+            "cannot write /nonexistent_dir/x.png: the folder /nonexistent_dir does not exist",
+        ),
         ("/proc/x.png", "cannot write /proc/x.png: the folder /proc does not take new files"),
         ("folder.png", "cannot write folder.png: it is a folder"),
     ] {
@@ -59,7 +67,8 @@ fn the_output_folder_is_checked_before_the_scene_is_read() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(start.elapsed().as_secs_f64() < 5.0, "the check comes before a long render");
     let mesh = repo().join("scenes/meshes/teapot.obj");
-    let o = whitted(&["trace", mesh.to_str().unwrap(), "--rays", "r.npy", "-o", "/nonexistent_dir/h.npy"], &dir);
+    let o =
+        whitted(&["trace", mesh.to_str().unwrap(), "--rays", "r.npy", "-o", "/nonexistent_dir/h.npy"], &dir);
     assert!(stderr(&o).contains("the folder /nonexistent_dir does not exist"), "{}", stderr(&o));
     let o = whitted(&["bench", mesh.to_str().unwrap(), "--json", "/nonexistent_dir/b.json"], &dir);
     assert!(stderr(&o).contains("the folder /nonexistent_dir does not exist"), "{}", stderr(&o));
@@ -72,14 +81,23 @@ fn out_of_range_flags_are_usage_errors_that_state_the_real_range() {
         (&["render", "--spp", "0"], "0 is not in 1..=65536"),
         (&["render", "--spp", "100000"], "100000 is not in 1..=65536"),
         (&["render", "--max-depth", "100"], "100 is not in 0..=64"),
-        (&["render", "--size", "100000x100000"], "each side is 1 to 32768 and the image at most 268435456 pixels"),
+        (
+            &["render", "--size", "100000x100000"],
+            "each side is 1 to 32768 and the image at most 268435456 pixels",
+        ),
         (&["render", "--size", "0x10"], "the size must be positive"),
         (&["render", "--tile-size", "0"], "0 is not in 1..=4096"),
         (&["render", "--threads", "0"], "0 is not in 1..=65535"),
         (&["render", "--exposure", "inf"], "expected a finite number of stops"),
         (&["render", "--aov", "cost", "--cost-scale=-3"], "expected a positive finite number, found \"-3\""),
-        (&["render", "--size", "64x48", "--crop", "0,0,65,10"], "crop 0,0,65,10 must be a non-empty rectangle inside the 64x48 image"),
-        (&["render", "--param", "bvh.bins=100"], "--param bvh.bins=100: bvh.bins: cannot use \"100\" (expected 2 to 32)"),
+        (
+            &["render", "--size", "64x48", "--crop", "0,0,65,10"],
+            "crop 0,0,65,10 must be a non-empty rectangle inside the 64x48 image",
+        ),
+        (
+            &["render", "--param", "bvh.bins=100"],
+            "--param bvh.bins=100: bvh.bins: cannot use \"100\" (expected 2 to 32)",
+        ),
         (&["render", "--param", "bvh.foo=1"], "expected one of bvh.split, bvh.bins"),
         (&["render", "--accel", "octree"], "[possible values: brute, bvh, kdtree, grid]"),
         (&["bench", "--repeat", "0"], "0 is not in 1..=1000"),
@@ -148,10 +166,31 @@ fn counts_are_worded_in_english() {
     assert!(out.contains("lights       1 (1 point light)") && !out.contains("0 area lights"), "{out}");
     let o = whitted(&["info", "camera_free.toml"], &dir);
     assert_eq!(o.status.code(), Some(1));
-    std::fs::write(dir.join("dark.toml"), "[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n").unwrap();
-    let out = String::from_utf8_lossy(&whitted(&["info", "dark.toml", "--accel", "bvh"], &dir).stdout).into_owned();
-    assert!(out.contains("lights       none") && out.contains("(0 triangles in 0 meshes, 1 sphere)"), "{out}");
-    let o = whitted(&["bench", mesh.to_str().unwrap(), "--threads", "1", "--accel", "bvh", "--rays", "primary", "--primary-size", "8", "--repeat", "1"], &dir);
+    std::fs::write(dir.join("dark.toml"), "[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n")
+        .unwrap();
+    let out =
+        String::from_utf8_lossy(&whitted(&["info", "dark.toml", "--accel", "bvh"], &dir).stdout).into_owned();
+    assert!(
+        out.contains("lights       none") && out.contains("(0 triangles in 0 meshes, 1 sphere)"),
+        "{out}"
+    );
+    let o = whitted(
+        &[
+            "bench",
+            mesh.to_str().unwrap(),
+            "--threads",
+            "1",
+            "--accel",
+            "bvh",
+            "--rays",
+            "primary",
+            "--primary-size",
+            "8",
+            "--repeat",
+            "1",
+        ],
+        &dir,
+    );
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(out.contains("64 rays in 1 set, median of 1 run, 1 thread for the parallel runs"), "{out}");
@@ -176,12 +215,17 @@ fn render_help_lists_the_values_and_the_formats_and_the_readme_every_flag() {
     let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
     let flags: Vec<&str> = help
         .lines()
-        .filter_map(|l| l.trim_start().split(|c: char| c == ' ' || c == ',' || c == '=').find(|w| w.starts_with("--")))
+        .filter_map(|l| {
+            l.trim_start().split(|c: char| c == ' ' || c == ',' || c == '=').find(|w| w.starts_with("--"))
+        })
         .filter(|f| !matches!(*f, "--help" | "--version"))
         .collect();
     assert!(flags.len() >= 15, "{flags:?}");
     for flag in flags {
-        assert!(readme.contains(&format!("| `{flag}")) || readme.contains(&format!("`, `{flag}")), "README's table lacks {flag}");
+        assert!(
+            readme.contains(&format!("| `{flag}")) || readme.contains(&format!("`, `{flag}")),
+            "README's table lacks {flag}"
+        );
     }
     assert!(readme.contains("| `-q`, `--quiet`"), "README's table lacks -q");
 }
@@ -191,7 +235,8 @@ fn seed_changes_the_noise_and_the_scene_seed_is_the_default() {
     let dir = temp_dir("seed");
     let scene = repo().join("scenes/cornell.toml");
     let run = |extra: &[&str], out: &str| {
-        let mut args = vec!["render", scene.to_str().unwrap(), "--size", "24x18", "--spp", "2", "--quiet", "-o", out];
+        let mut args =
+            vec!["render", scene.to_str().unwrap(), "--size", "24x18", "--spp", "2", "--quiet", "-o", out];
         args.extend_from_slice(extra);
         let o = whitted(&args, &dir);
         assert!(o.status.success(), "{}", stderr(&o));
@@ -236,15 +281,36 @@ fn bench_prints_each_structure_as_it_goes_and_no_bar_into_a_pipe() {
     let dir = temp_dir("bench-progress");
     let mesh = repo().join("scenes/meshes/teapot.obj");
     let o = whitted(
-        &["bench", mesh.to_str().unwrap(), "--accel", "bvh,grid", "--rays", "primary,shadow", "--primary-size", "16", "--repeat", "2", "--single-only"],
+        &[
+            "bench",
+            mesh.to_str().unwrap(),
+            "--accel",
+            "bvh,grid",
+            "--rays",
+            "primary,shadow",
+            "--primary-size",
+            "16",
+            "--repeat",
+            "2",
+            "--single-only",
+        ],
         &dir,
     );
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout).into_owned();
-    let rows: Vec<&str> =
-        out.lines().filter(|l| l.starts_with("bvh ") || l.starts_with("grid ")).filter(|l| l.contains("closest") || l.contains(" any ")).collect();
+    let rows: Vec<&str> = out
+        .lines()
+        .filter(|l| l.starts_with("bvh ") || l.starts_with("grid "))
+        .filter(|l| l.contains("closest") || l.contains(" any "))
+        .collect();
     assert_eq!(rows.len(), 8, "{out}");
-    assert!(rows[..4].iter().all(|r| r.starts_with("bvh")) && rows[4..].iter().all(|r| r.starts_with("grid")), "{out}");
+    assert!(
+        rows[..4].iter().all(|r| r.starts_with("bvh")) && rows[4..].iter().all(|r| r.starts_with("grid")),
+        "{out}"
+    );
     let err = stderr(&o);
-    assert!(!err.contains('\r') && !err.contains('\u{1b}'), "no progress bar when stderr is not a terminal: {err:?}");
+    assert!(
+        !err.contains('\r') && !err.contains('\u{1b}'),
+        "no progress bar when stderr is not a terminal: {err:?}"
+    );
 }

@@ -243,7 +243,7 @@ fn aovs_render_to_png_and_exr() {
         &["render", scene.to_str().unwrap(), "--aov", "cost", "--cost-scale=-3", "--size", "8x8"],
         &dir,
     );
-    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(2), "an out-of-range flag is a usage error: {}", stderr(&o));
 }
 
 #[test]
@@ -280,4 +280,73 @@ fn bench_writes_heatmaps_on_one_scale() {
     }
     assert!(!dir.join("maps/ratio-bvh.png").exists());
     assert!(stderr(&o).contains("heatmaps on one scale"), "{}", stderr(&o));
+}
+
+/// The bytes of a (N, 8) float64 `.npy` file of `rays` (NumPy's default dtype).
+fn float64_npy(rays: &[Ray]) -> Vec<u8> {
+    let mut header =
+        format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({}, 8), }}", rays.len()).into_bytes();
+    while (10 + header.len() + 1) % 64 != 0 {
+        header.push(b' ');
+    }
+    header.push(b'\n');
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    bytes.extend_from_slice(&header);
+    for r in rays {
+        for v in [r.origin.x, r.origin.y, r.origin.z, r.t_min, r.dir.x, r.dir.y, r.dir.z, r.t_max] {
+            bytes.extend_from_slice(&f64::from(v).to_le_bytes());
+        }
+    }
+    bytes
+}
+
+#[test]
+fn trace_takes_float64_rays_and_standard_input_and_output() {
+    use std::io::Write;
+    let dir = temp_dir("stdio");
+    let mesh = repo().join("scenes/meshes/teapot.obj");
+    let rays = rays(2000);
+    npy::write_rays(&dir.join("rays32.npy"), &rays).unwrap();
+    let o = whitted(&["trace", mesh.to_str().unwrap(), "--rays", "rays32.npy", "-o", "hits32.npy"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("note:"), "{}", stderr(&o));
+    let expected = npy::read_f64(&dir.join("hits32.npy")).unwrap();
+
+    // float64 from a file: the same hits, and a one-line note.
+    std::fs::write(dir.join("rays64.npy"), float64_npy(&rays)).unwrap();
+    let o = whitted(&["trace", mesh.to_str().unwrap(), "--rays", "rays64.npy", "-o", "hits64.npy"], &dir);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let notes: Vec<&str> =
+        std::str::from_utf8(&o.stderr).unwrap().lines().filter(|l| l.starts_with("note:")).collect();
+    assert_eq!(notes, ["note: rays64.npy holds float64 rays; whitted traces them rounded to float32"]);
+    assert_eq!(npy::read_f64(&dir.join("hits64.npy")).unwrap(), expected);
+
+    // float64 on standard input, hits on standard output.
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args(["trace", mesh.to_str().unwrap(), "--rays", "-", "-o", "-"])
+        .current_dir(&dir)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(&float64_npy(&rays)).unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("note: <stdin> holds float64 rays") && stderr(&o).contains("wrote <stdout>"));
+    std::fs::write(dir.join("stdout.npy"), &o.stdout).unwrap();
+    assert_eq!(npy::read_f64(&dir.join("stdout.npy")).unwrap(), expected);
+    assert!(!dir.join("-").exists(), "`-` is standard output, not a file");
+
+    // Occlusion to standard output too.
+    let o = whitted(
+        &["trace", mesh.to_str().unwrap(), "--rays", "rays32.npy", "-o", "-", "--occluded", "--quiet"],
+        &dir,
+    );
+    assert!(o.status.success() && o.stderr.is_empty(), "{}", stderr(&o));
+    std::fs::write(dir.join("occ.npy"), &o.stdout).unwrap();
+    let (shape, occ) = npy::read_u8(&dir.join("occ.npy")).unwrap();
+    assert_eq!(shape, vec![rays.len() as u64]);
+    assert_eq!(occ.iter().filter(|&&o| o == 1).count(), expected.1.chunks(4).filter(|h| h[3] >= 0.0).count());
 }

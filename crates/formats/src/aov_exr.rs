@@ -3,7 +3,9 @@
 //! `normal.Y` `normal.Z`, `prim.id` and `cost.nodes` `cost.prims`.
 
 use crate::error::FormatError;
-use exr::prelude::{AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec, WritableImage};
+use exr::prelude::{
+    AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec, WritableImage,
+};
 use std::path::Path;
 use whitted_render::AovLayers;
 
@@ -36,7 +38,10 @@ pub fn write_exr_layers(
         && layers.prim.as_ref().is_none_or(|v| v.len() == n)
         && layers.cost.as_ref().is_none_or(|v| v.len() == n);
     if !sizes_agree {
-        return Err(FormatError::invalid(path, format!("the AOV layers do not match the {width}x{height} image")));
+        return Err(FormatError::invalid(
+            path,
+            format!("the AOV layers do not match the {width}x{height} image"),
+        ));
     }
     let f32s = |name: &str, v: Vec<f32>| AnyChannel::new(name, FlatSamples::F32(v));
     let u32s = |name: &str, v: Vec<u32>| AnyChannel::new(name, FlatSamples::U32(v));
@@ -72,4 +77,3 @@ pub fn write_exr_layers(
         .to_file(path)
         .map_err(|e| FormatError::Io { path: path.to_path_buf(), message: e.to_string() })
 }
-

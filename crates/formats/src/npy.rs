@@ -90,7 +90,8 @@ pub fn parse_rays(bytes: &[u8], path: &Path) -> Result<(Vec<Ray>, RayDtype), For
             format!("the header says {n} rays but the file is truncated"),
         ));
     }
-    let corrupt = |e: std::io::Error| FormatError::invalid(path, format!("the file is truncated or corrupt: {e}"));
+    let corrupt =
+        |e: std::io::Error| FormatError::invalid(path, format!("the file is truncated or corrupt: {e}"));
     let values: Vec<f32> = match kind {
         RayDtype::F32 => npy.into_vec().map_err(corrupt)?,
         // Rounding to nearest, as NumPy's astype(np.float32) does.
@@ -256,7 +257,8 @@ mod tests {
         write_array(&p, &[2, 8], row.iter().chain(&row).copied()).unwrap();
         let (rays, kind) = parse_rays(&std::fs::read(&p).unwrap(), &p).unwrap();
         assert_eq!(kind, RayDtype::F64);
-        let want = Ray::with_interval(Vec3::new(0.1, 2.0, 3.0), Vec3::new(0.0, 0.0, -1.0), 0.0, f32::INFINITY);
+        let want =
+            Ray::with_interval(Vec3::new(0.1, 2.0, 3.0), Vec3::new(0.0, 0.0, -1.0), 0.0, f32::INFINITY);
         assert_eq!(rays, vec![want; 2]);
         let mut out = Vec::new();
         write_hits_to(&mut out, Path::new("<stdout>"), &[[1.0, 0.5, 0.25, 7.0]]).unwrap();
@@ -270,7 +272,8 @@ mod tests {
         write_hits(&p, &[[1.0, 0.0, 0.0, 3.0]]).unwrap();
         let e = read_rays(&p).unwrap_err().to_string();
         assert!(
-            e.contains("expected a float32 or float64 array of shape (N, 8)") && e.contains("found float64 (1, 4)"),
+            e.contains("expected a float32 or float64 array of shape (N, 8)")
+                && e.contains("found float64 (1, 4)"),
             "{e}"
         );
         let p = temp("occ.npy");

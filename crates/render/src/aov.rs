@@ -113,7 +113,9 @@ pub fn render_aov(
         Aov::Depth => AovData::Depth(layers.depth.unwrap_or_default()),
         Aov::Normal => AovData::Normal(layers.normal.unwrap_or_default()),
         Aov::Prim => AovData::Prim(layers.prim.unwrap_or_default()),
-        Aov::Cost => AovData::Cost(layers.cost.unwrap_or_default().iter().map(TraversalCounters::total).collect()),
+        Aov::Cost => {
+            AovData::Cost(layers.cost.unwrap_or_default().iter().map(TraversalCounters::total).collect())
+        }
     };
     Ok((AovImage { window: layers.window, data }, counts))
 }
