@@ -216,7 +216,7 @@ fn render_help_lists_the_values_and_the_formats_and_the_readme_every_flag() {
     let flags: Vec<&str> = help
         .lines()
         .filter_map(|l| {
-            l.trim_start().split(|c: char| c == ' ' || c == ',' || c == '=').find(|w| w.starts_with("--"))
+            l.trim_start().split([' ', ',', '=']).find(|w| w.starts_with("--"))
         })
         .filter(|f| !matches!(*f, "--help" | "--version"))
         .collect();
