@@ -59,14 +59,25 @@ fn main() -> ExitCode {
 
 /// Prints the completion script of `shell` to standard output.
 fn completions(shell: clap_complete::Shell) -> anyhow::Result<()> {
-    clap_complete::generate(shell, &mut args::Cli::command(), "whitted", &mut std::io::stdout());
-    Ok(())
+    let mut text = Vec::new();
+    clap_complete::generate(shell, &mut args::Cli::command(), "whitted", &mut text);
+    print_bytes(&text)
 }
 
 /// Prints the manual page, in roff, to standard output.
 fn man() -> anyhow::Result<()> {
-    clap_mangen::Man::new(args::Cli::command()).render(&mut std::io::stdout())?;
-    Ok(())
+    let mut text = Vec::new();
+    clap_mangen::Man::new(args::Cli::command()).render(&mut text)?;
+    print_bytes(&text)
+}
+
+/// Writes `bytes` to standard output; a reader that stops early (`| head`) is no error.
+fn print_bytes(bytes: &[u8]) -> anyhow::Result<()> {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(bytes) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
 }
 
 /// The error and its causes on one line.

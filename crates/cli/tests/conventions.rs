@@ -215,9 +215,7 @@ fn render_help_lists_the_values_and_the_formats_and_the_readme_every_flag() {
     let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
     let flags: Vec<&str> = help
         .lines()
-        .filter_map(|l| {
-            l.trim_start().split([' ', ',', '=']).find(|w| w.starts_with("--"))
-        })
+        .filter_map(|l| l.trim_start().split([' ', ',', '=']).find(|w| w.starts_with("--")))
         .filter(|f| !matches!(*f, "--help" | "--version"))
         .collect();
     assert!(flags.len() >= 15, "{flags:?}");
