@@ -37,6 +37,23 @@ fn read_rays(path: &Path, quiet: bool) -> Result<Vec<Ray>> {
     Ok(rays)
 }
 
+/// Writes the answers to standard output when `path` is `-` (with `to_stdout`), else to
+/// the file (with `to_file`).
+fn write_output(
+    path: &Path,
+    to_stdout: impl FnOnce(&mut dyn Write) -> Result<(), whitted_formats::FormatError>,
+    to_file: impl FnOnce() -> Result<(), whitted_formats::FormatError>,
+) -> Result<()> {
+    if is_std(path) {
+        let mut out = std::io::stdout().lock();
+        to_stdout(&mut out)?;
+        out.flush()?;
+    } else {
+        to_file()?;
+    }
+    Ok(())
+}
+
 pub fn run(a: &TraceArgs) -> Result<()> {
     let params = build_params(&a.params)?;
     if !is_std(&a.output) {
@@ -57,13 +74,11 @@ pub fn run(a: &TraceArgs) -> Result<()> {
     let out_name = if is_std(&a.output) { Path::new("<stdout>") } else { a.output.as_path() };
     let hits = if a.occluded {
         let occ: Vec<u8> = pool.install(|| rays.par_iter().map(|r| u8::from(accel.occluded(r))).collect());
-        if is_std(&a.output) {
-            let mut out = std::io::stdout().lock();
-            npy::write_occluded_to(&mut out, out_name, &occ)?;
-            out.flush()?;
-        } else {
-            npy::write_occluded(&a.output, &occ)?;
-        }
+        write_output(
+            &a.output,
+            |out| npy::write_occluded_to(out, out_name, &occ),
+            || npy::write_occluded(&a.output, &occ),
+        )?;
         occ.iter().filter(|&&o| o == 1).count()
     } else {
         let rows: Vec<[f64; 4]> = pool.install(|| {
@@ -74,13 +89,11 @@ pub fn run(a: &TraceArgs) -> Result<()> {
                 })
                 .collect()
         });
-        if is_std(&a.output) {
-            let mut out = std::io::stdout().lock();
-            npy::write_hits_to(&mut out, out_name, &rows)?;
-            out.flush()?;
-        } else {
-            npy::write_hits(&a.output, &rows)?;
-        }
+        write_output(
+            &a.output,
+            |out| npy::write_hits_to(out, out_name, &rows),
+            || npy::write_hits(&a.output, &rows),
+        )?;
         rows.iter().filter(|r| r[3] >= 0.0).count()
     };
     let traced = start.elapsed();
