@@ -1,6 +1,6 @@
 //! `whitted bench`: every structure on the same deterministic rays, side by side.
 
-use crate::args::{BenchArgs, build_params, parse_accel_list};
+use crate::args::{BenchArgs, UsageError, build_params, parse_accel_list};
 use crate::raysets::{self, KINDS, RaySet};
 use crate::scene_input::{load, pool};
 use crate::text::{count, count_usize};
@@ -174,17 +174,20 @@ fn fmt_rate(r: &Option<Rate>) -> String {
 }
 
 pub fn run_bench(a: &BenchArgs) -> Result<()> {
-    let kinds = parse_accel_list(&a.accel).map_err(anyhow::Error::msg)?;
+    let kinds = parse_accel_list(&a.accel).map_err(|e| UsageError(format!("--accel: {e}")))?;
     let params = build_params(&a.params)?;
     let wanted: Vec<&'static str> = a
         .rays
         .split(',')
         .map(|s| {
             KINDS.iter().copied().find(|k| *k == s.trim()).ok_or_else(|| {
-                anyhow::anyhow!("unknown ray set \"{}\" (expected primary, incoherent or shadow)", s.trim())
+                UsageError(format!(
+                    "--rays: unknown ray set \"{}\" (expected primary, incoherent or shadow)",
+                    s.trim()
+                ))
             })
         })
-        .collect::<Result<_>>()?;
+        .collect::<Result<_, _>>()?;
     for out in a.json.iter().chain(&a.plot) {
         crate::output::check_writable(out)?;
     }

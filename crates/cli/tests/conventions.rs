@@ -102,6 +102,9 @@ fn out_of_range_flags_are_usage_errors_that_state_the_real_range() {
         (&["render", "--accel", "octree"], "[possible values: brute, bvh, kdtree, grid]"),
         (&["bench", "--repeat", "0"], "0 is not in 1..=1000"),
         (&["bench", "--primary-size", "9000"], "9000 is not in 1..=8192"),
+        (&["bench", "--rays", "primary,diffuse"], "--rays: unknown ray set \"diffuse\""),
+        (&["bench", "--accel", "bvh,octree"], "--accel: unknown accelerator \"octree\""),
+        (&["info", "--accel", "octree"], "--accel: unknown accelerator \"octree\""),
     ];
     for (args, expected) in cases {
         let mut args = args.to_vec();
