@@ -77,3 +77,23 @@ pub fn write_exr_layers(
         .to_file(path)
         .map_err(|e| FormatError::Io { path: path.to_path_buf(), message: e.to_string() })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use whitted_render::CropWindow;
+
+    #[test]
+    fn layers_of_another_size_are_refused() {
+        let window = CropWindow { x0: 0, y0: 0, x1: 2, y1: 2 };
+        let layers = AovLayers { window, depth: Some(vec![1.0; 3]), normal: None, prim: None, cost: None };
+        let path = std::env::temp_dir().join(format!("whitted-aov-exr-{}.exr", std::process::id()));
+        let e = write_exr_layers(&path, 2, 2, &[glam::Vec3::ZERO; 4], &layers).unwrap_err().to_string();
+        assert!(e.contains("the AOV layers do not match the 2x2 image"), "{e}");
+        assert!(!path.exists());
+        let layers = AovLayers { depth: Some(vec![1.0; 4]), ..layers };
+        write_exr_layers(&path, 2, 2, &[glam::Vec3::ONE; 4], &layers).unwrap();
+        assert!(std::fs::metadata(&path).unwrap().len() > 100);
+        let _ = std::fs::remove_file(&path);
+    }
+}
