@@ -76,7 +76,7 @@ mod stats;
 mod validate;
 
 pub use brute::BruteForce;
-pub use bvh::{Bvh, BvhLayout, BvhParams, BvhSplit};
+pub use bvh::{Bvh, BvhLayout, BvhParams, BvhSplit, Isa};
 pub use counters::{Counter, NoCounter, TraversalCounters};
 pub use grid::{Grid, GridParams};
 pub use kdtree::{KdParams, KdTree};
@@ -238,17 +238,33 @@ impl BuildParams {
                 self.bvh.layout = match value {
                     "binary" => BvhLayout::Binary,
                     "wide4" => BvhLayout::Wide4,
+                    "wide8" => BvhLayout::Wide8,
                     _ => {
                         return Err(ParamError(format!(
-                            "bvh.layout: expected binary or wide4, found \"{value}\""
+                            "bvh.layout: expected binary, wide4 or wide8, found \"{value}\""
                         )));
                     }
                 }
+            }
+            "bvh.isa" => {
+                let names = || Isa::ALL.map(Isa::name).join(", ");
+                let isa = Isa::ALL.into_iter().find(|i| i.name() == value).ok_or_else(|| {
+                    ParamError(format!("bvh.isa: expected one of {}, found \"{value}\"", names()))
+                })?;
+                if !isa.available() {
+                    let here = Isa::supported().into_iter().map(Isa::name).collect::<Vec<_>>().join(", ");
+                    return Err(ParamError(format!(
+                        "bvh.isa: this CPU cannot run {value} (it runs: {here})"
+                    )));
+                }
+                self.bvh.isa = isa;
             }
             "bvh.bins" => self.bvh.bins = int(2, bvh::MAX_BINS)?,
             "bvh.t_trav" => self.bvh.t_trav = float(0.0)?,
             "bvh.t_isect" => self.bvh.t_isect = float(1e-6)?,
             "bvh.leaf_size" => self.bvh.leaf_size = int(1, 1 << 20)?,
+            "bvh.block" => self.bvh.block = int(1, 64)?,
+            "bvh.all_axes" => self.bvh.all_axes = value.parse::<bool>().map_err(|_| bad())?,
             "kdtree.t_trav" => self.kdtree.t_trav = float(0.0)?,
             "kdtree.t_isect" => self.kdtree.t_isect = float(1e-6)?,
             "kdtree.empty_bonus" => {
