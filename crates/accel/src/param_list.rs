@@ -1,7 +1,7 @@
 //! The build settings [`BuildParams::set`] accepts, with their ranges and meaning, and
 //! each one's current value: what `whitted info --params` and the `--param` errors list.
 
-use crate::{BuildParams, BvhLayout, BvhSplit};
+use crate::BuildParams;
 
 /// One build setting.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -29,7 +29,18 @@ pub const PARAMS: &[ParamInfo] = &[
     p("bvh.t_trav", "a number ≥ 0", "the SAH cost of visiting a node, relative to t_isect"),
     p("bvh.t_isect", "a number > 0", "the SAH cost of one primitive test"),
     p("bvh.leaf_size", "1 to 1048576", "nodes with at most this many primitives are always leaves"),
-    p("bvh.layout", "binary or wide4", "the tree queries walk: binary nodes, or 4-wide SIMD nodes"),
+    p("bvh.block", "1 to 64", "primitives a leaf tests at once: the SAH charges a leaf ⌈n / block⌉ tests"),
+    p("bvh.all_axes", "true or false", "bin on all three axes, or only on the centroids' longest"),
+    p(
+        "bvh.layout",
+        "binary, wide4 or wide8",
+        "the tree queries walk: binary nodes, 4-wide or 8-wide SIMD nodes",
+    ),
+    p(
+        "bvh.isa",
+        "auto, portable, avx2 or avx512",
+        "the instruction set of the 8-wide walks (auto: the best this CPU runs)",
+    ),
     p("kdtree.t_trav", "a number ≥ 0", "the SAH cost of visiting a node"),
     p("kdtree.t_isect", "a number > 0", "the SAH cost of one primitive test"),
     p(
@@ -72,19 +83,15 @@ impl BuildParams {
     pub fn get(&self, name: &str) -> Option<String> {
         let (b, k, g) = (&self.bvh, &self.kdtree, &self.grid);
         Some(match name {
-            "bvh.split" => match b.split {
-                BvhSplit::Sah => "sah".into(),
-                BvhSplit::Middle => "middle".into(),
-                BvhSplit::EqualCounts => "equal".into(),
-            },
+            "bvh.split" => b.split.name().into(),
             "bvh.bins" => b.bins.to_string(),
             "bvh.t_trav" => b.t_trav.to_string(),
             "bvh.t_isect" => b.t_isect.to_string(),
             "bvh.leaf_size" => b.leaf_size.to_string(),
-            "bvh.layout" => match b.layout {
-                BvhLayout::Binary => "binary".into(),
-                BvhLayout::Wide4 => "wide4".into(),
-            },
+            "bvh.block" => b.block.to_string(),
+            "bvh.all_axes" => b.all_axes.to_string(),
+            "bvh.layout" => b.layout.name().into(),
+            "bvh.isa" => b.isa.name().into(),
             "kdtree.t_trav" => k.t_trav.to_string(),
             "kdtree.t_isect" => k.t_isect.to_string(),
             "kdtree.empty_bonus" => k.empty_bonus.to_string(),
@@ -104,6 +111,7 @@ impl BuildParams {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Isa;
 
     #[test]
     fn every_listed_setting_round_trips_through_set_and_get() {
@@ -118,6 +126,11 @@ mod tests {
         assert_eq!(p.get("kdtree.max_depth").as_deref(), Some("7"));
         p.set("bvh.split=middle").unwrap();
         assert_eq!(p.get("bvh.split").as_deref(), Some("middle"));
+        p.set("bvh.layout=wide4").unwrap();
+        assert_eq!(p.get("bvh.layout").as_deref(), Some("wide4"));
+        // The values listed for bvh.isa are every instruction set there is.
+        let isa = PARAMS.iter().find(|p| p.name == "bvh.isa").unwrap();
+        assert!(Isa::ALL.iter().all(|i| isa.values.contains(i.name())), "{}", isa.values);
     }
 
     #[test]
