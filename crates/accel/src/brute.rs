@@ -75,7 +75,24 @@ impl BruteForce {
     }
 }
 
-forward_accel!(BruteForce, AccelKind::Brute);
+impl crate::structure::Structure for BruteForce {
+    const KIND: AccelKind = AccelKind::Brute;
+    fn source(&self) -> &crate::PrimitiveSet {
+        &self.source
+    }
+    fn build_stats(&self) -> &crate::AccelStats {
+        &self.stats
+    }
+    fn closest_walk<C: crate::Counter>(&self, ray: &whitted_geom::Ray, c: &mut C) -> Option<crate::Hit> {
+        self.closest(ray, c)
+    }
+    fn any_walk<C: crate::Counter>(&self, ray: &whitted_geom::Ray, c: &mut C) -> bool {
+        self.any(ray, c)
+    }
+    fn check_invariants(&self) -> Result<(), crate::ValidationError> {
+        self.check()
+    }
+}
 
 impl BruteForce {
     /// Checks every structural invariant (see [`Accel::validate`]).

@@ -20,49 +20,6 @@
 #![deny(missing_docs)]
 #![deny(unsafe_code)]
 
-/// Implements [`Accel`] for a structure by forwarding: the plain queries pass the
-/// zero-sized [`NoCounter`] to the structure's generic `closest` and `any` walks (so
-/// counting compiles away), the counted ones pass the caller's counters; `validate` calls
-/// the structure's `check`. The structure has `source` and `stats` fields.
-macro_rules! forward_accel {
-    ($ty:ty, $kind:expr) => {
-        impl $crate::Accel for $ty {
-            fn kind(&self) -> $crate::AccelKind {
-                $kind
-            }
-            fn primitives(&self) -> &$crate::PrimitiveSet {
-                &self.source
-            }
-            fn closest_hit(&self, ray: &whitted_geom::Ray) -> Option<$crate::Hit> {
-                self.closest(ray, &mut $crate::NoCounter)
-            }
-            fn occluded(&self, ray: &whitted_geom::Ray) -> bool {
-                self.any(ray, &mut $crate::NoCounter)
-            }
-            fn closest_hit_counted(
-                &self,
-                ray: &whitted_geom::Ray,
-                counters: &mut $crate::TraversalCounters,
-            ) -> Option<$crate::Hit> {
-                self.closest(ray, counters)
-            }
-            fn occluded_counted(
-                &self,
-                ray: &whitted_geom::Ray,
-                counters: &mut $crate::TraversalCounters,
-            ) -> bool {
-                self.any(ray, counters)
-            }
-            fn stats(&self) -> &$crate::AccelStats {
-                &self.stats
-            }
-            fn validate(&self) -> Result<(), $crate::ValidationError> {
-                self.check()
-            }
-        }
-    };
-}
-
 mod brute;
 pub mod bvh;
 mod counters;
@@ -73,6 +30,7 @@ mod param_list;
 mod primitive;
 mod stack;
 mod stats;
+mod structure;
 mod validate;
 
 pub use brute::BruteForce;

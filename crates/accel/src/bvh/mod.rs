@@ -454,7 +454,24 @@ fn tree_stats(nodes: &[BvhNode], _params: &BvhParams, depth: usize) -> AccelStat
     }
 }
 
-forward_accel!(Bvh, AccelKind::Bvh);
+impl crate::structure::Structure for Bvh {
+    const KIND: AccelKind = AccelKind::Bvh;
+    fn source(&self) -> &crate::PrimitiveSet {
+        &self.source
+    }
+    fn build_stats(&self) -> &crate::AccelStats {
+        &self.stats
+    }
+    fn closest_walk<C: crate::Counter>(&self, ray: &whitted_geom::Ray, c: &mut C) -> Option<crate::Hit> {
+        self.closest(ray, c)
+    }
+    fn any_walk<C: crate::Counter>(&self, ray: &whitted_geom::Ray, c: &mut C) -> bool {
+        self.any(ray, c)
+    }
+    fn check_invariants(&self) -> Result<(), crate::ValidationError> {
+        self.check()
+    }
+}
 
 impl Bvh {
     /// Checks every structural invariant (see [`Accel::validate`]).

@@ -263,7 +263,24 @@ impl Layout {
     }
 }
 
-forward_accel!(Grid, AccelKind::Grid);
+impl crate::structure::Structure for Grid {
+    const KIND: AccelKind = AccelKind::Grid;
+    fn source(&self) -> &crate::PrimitiveSet {
+        &self.source
+    }
+    fn build_stats(&self) -> &crate::AccelStats {
+        &self.stats
+    }
+    fn closest_walk<C: crate::Counter>(&self, ray: &whitted_geom::Ray, c: &mut C) -> Option<crate::Hit> {
+        self.closest(ray, c)
+    }
+    fn any_walk<C: crate::Counter>(&self, ray: &whitted_geom::Ray, c: &mut C) -> bool {
+        self.any(ray, c)
+    }
+    fn check_invariants(&self) -> Result<(), crate::ValidationError> {
+        self.check()
+    }
+}
 
 impl Grid {
     /// Checks every structural invariant (see [`Accel::validate`]).

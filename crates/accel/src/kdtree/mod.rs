@@ -177,7 +177,24 @@ impl KdTree {
     }
 }
 
-forward_accel!(KdTree, AccelKind::KdTree);
+impl crate::structure::Structure for KdTree {
+    const KIND: AccelKind = AccelKind::KdTree;
+    fn source(&self) -> &crate::PrimitiveSet {
+        &self.source
+    }
+    fn build_stats(&self) -> &crate::AccelStats {
+        &self.stats
+    }
+    fn closest_walk<C: crate::Counter>(&self, ray: &whitted_geom::Ray, c: &mut C) -> Option<crate::Hit> {
+        self.closest(ray, c)
+    }
+    fn any_walk<C: crate::Counter>(&self, ray: &whitted_geom::Ray, c: &mut C) -> bool {
+        self.any(ray, c)
+    }
+    fn check_invariants(&self) -> Result<(), crate::ValidationError> {
+        self.check()
+    }
+}
 
 impl KdTree {
     /// Checks every structural invariant (see [`Accel::validate`]).
