@@ -106,6 +106,11 @@ pub struct WatertightRay {
     t_min: f32,
 }
 
+/// The axis after each in cyclic order, by table: the `if`s it replaces compiled to
+/// branches that depend on the ray and mispredicted about once per leaf test (callgrind
+/// --branch-sim, incoherent rays).
+const NEXT_AXIS: [usize; 3] = [1, 2, 0];
+
 /// Vertex components permuted so that the ray's dominant axis comes last:
 /// (x, y, z) for kz = 2, (y, z, x) for kz = 0, (z, x, y) for kz = 1.
 #[inline(always)]
@@ -130,9 +135,8 @@ impl WatertightRay {
     #[inline(always)]
     #[must_use]
     pub fn axes(&self) -> [usize; 3] {
-        let kx = if self.kz == 2 { 0 } else { self.kz + 1 };
-        let ky = if kx == 2 { 0 } else { kx + 1 };
-        [kx, ky, self.kz]
+        let kx = NEXT_AXIS[self.kz];
+        [kx, NEXT_AXIS[kx], self.kz]
     }
 
     /// The ray origin.
@@ -166,8 +170,8 @@ impl WatertightRay {
         // a ray (callgrind --branch-sim, incoherent rays).
         let not_x = usize::from(!(a.x >= a.y) | !(a.x >= a.z));
         let kz = not_x * (1 + usize::from(!(a.y >= a.z)));
-        let kx = if kz == 2 { 0 } else { kz + 1 };
-        let ky = if kx == 2 { 0 } else { kx + 1 };
+        let kx = NEXT_AXIS[kz];
+        let ky = NEXT_AXIS[kx];
         // Components by array index: `Vec3`'s run-time index is a `match`.
         let d = ray.dir.to_array();
         let dz = d[kz];
