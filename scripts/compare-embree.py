@@ -15,11 +15,14 @@
 3. `whitted bench INPUT --rays-dir DIR --single-only` traces the same files.
 4. The ratios whitted / Embree are printed per ray set, for each whitted structure and for
    the best one, and how often the two disagree on hit or miss.
+5. With `--runs N`, steps 2 and 3 are repeated N times, alternating, and every figure is
+   the median of the N runs (the README's table uses `--runs 3`).
 """
 
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -59,6 +62,9 @@ def main():
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--accel", default="bvh,kdtree,grid")
     ap.add_argument("--json", help="also write the comparison as JSON")
+    ap.add_argument("--runs", type=int, default=1,
+                    help="repeat the whole comparison (Embree's scenes rebuilt, a fresh whitted process) this many "
+                         "times, alternating, and report the median of the runs for every figure")
     args = ap.parse_args()
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -66,30 +72,39 @@ def main():
         tris = np.load(os.path.join(tmp, "triangles.npy")).astype(np.float32)
         rays = {s: np.load(os.path.join(tmp, f"{s}.npy")) for s in SETS}
 
-        embree = {}
-        hits = {}
-        for robust in (False, True):
-            scene = rtcs.EmbreeScene(robust=robust)
-            TriangleMesh(scene, tris)
-            mode = "robust" if robust else "fast"
-            for s in SETS:
+        embree_runs, reports, hits = [], [], {}
+        for _ in range(args.runs):
+            embree = {}
+            for robust in (False, True):
+                scene = rtcs.EmbreeScene(robust=robust)
+                TriangleMesh(scene, tris)
+                mode = "robust" if robust else "fast"
+                for s in SETS:
+                    for q in ("closest", "any"):
+                        rate, h = embree_rate(scene, rays[s], q, args.repeat)
+                        embree[(mode, s, q)] = rate
+                        if not robust:
+                            hits[(s, q)] = h
+            embree_runs.append(embree)
+            report_path = os.path.join(tmp, "whitted.json")
+            subprocess.run(
+                [args.whitted, "bench", args.input, "--rays-dir", tmp, "--single-only", "--repeat", str(args.repeat),
+                 "--accel", args.accel, "--json", report_path],
+                check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            with open(report_path) as f:
+                reports.append(json.load(f))
+        embree = {k: statistics.median(r[k] for r in embree_runs) for k in embree_runs[0]}
+        report = reports[0]
+        for i, r in enumerate(report["results"]):
+            for j, st in enumerate(r["sets"]):
                 for q in ("closest", "any"):
-                    rate, h = embree_rate(scene, rays[s], q, args.repeat)
-                    embree[(mode, s, q)] = rate
-                    if not robust:
-                        hits[(s, q)] = h
+                    st[q]["single_thread"]["median"] = statistics.median(
+                        rep["results"][i]["sets"][j][q]["single_thread"]["median"] for rep in reports)
 
-        report_path = os.path.join(tmp, "whitted.json")
-        subprocess.run(
-            [args.whitted, "bench", args.input, "--rays-dir", tmp, "--single-only", "--repeat", str(args.repeat),
-             "--accel", args.accel, "--json", report_path],
-            check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        with open(report_path) as f:
-            report = json.load(f)
-
-    print(f"{args.input}: {len(tris)} triangles, single thread, median of {args.repeat} runs (Mrays/s)")
+    print(f"{args.input}: {len(tris)} triangles, single thread, median of {args.repeat} timings"
+          + (f", median of {args.runs} runs" if args.runs > 1 else "") + " (Mrays/s)")
     print(f"{'rays':<11} {'query':<8} {'embree fast':>12} {'embree robust':>14} "
-          + " ".join(f"{r['accel']:>9}" for r in report["results"]) + f" {'best/fast':>10}  hits differ")
+          + " ".join(f"{r['accel']:>9}" for r in report["results"]) + f" {'best/fast':>10} {'best/robust':>12}  hits differ")
     out = []
     for s in SETS:
         for q in ("closest", "any"):
@@ -103,13 +118,16 @@ def main():
             best = max(ours.values())
             differ = abs(int(hits[(s, q)].sum()) - int(whitted_hits))
             print(f"{s:<11} {q:<8} {fast:>12.2f} {embree[('robust', s, q)]:>14.2f} "
-                  + " ".join(f"{ours[a]:>9.2f}" for a in ours) + f" {best / fast:>9.2f}x  {differ}")
+                  + " ".join(f"{ours[a]:>9.2f}" for a in ours)
+                  + f" {best / fast:>9.2f}x {best / embree[('robust', s, q)]:>11.2f}x  {differ}")
             out.append({"rays": s, "query": q, "count": len(rays[s]), "embree_fast": fast,
                         "embree_robust": embree[("robust", s, q)], "whitted": ours, "best_over_embree_fast": best / fast,
+                        "best_over_embree_robust": best / embree[("robust", s, q)],
                         "embree_hits": int(hits[(s, q)].sum()), "whitted_hits": whitted_hits})
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"input": args.input, "triangles": len(tris), "repeat": args.repeat, "results": out}, f, indent=2)
+            json.dump({"input": args.input, "triangles": len(tris), "repeat": args.repeat, "runs": args.runs,
+                       "results": out}, f, indent=2)
 
 
 if __name__ == "__main__":

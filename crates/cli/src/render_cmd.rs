@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use whitted_accel::{Accel, build};
 use whitted_formats::{ImageFormat, write_image};
-use whitted_render::{Aov, RenderOptions, RenderStats, Scene, render, render_aov, render_aovs};
+use whitted_render::{Aov, Film, RenderOptions, RenderStats, Scene, render, render_aov, render_aovs};
 
 /// The scene with the command line's overrides, its exposure and the output path.
 struct Job {
@@ -42,25 +42,28 @@ pub fn run(a: &RenderArgs) -> Result<()> {
 
     let window = a.crop.unwrap_or_else(|| scene.film.full_window());
     let pixels = u64::from(window.width()) * u64::from(window.height());
-    let passes =
-        if job.aovs.is_empty() || ImageFormat::from_path(&job.out)? != ImageFormat::Exr { 1 } else { 2 };
-    let bar = progress_bar(a.quiet, pixels * passes);
+    let bar = progress_bar(a.quiet, pixels);
     let options = RenderOptions { crop: a.crop, tile_size: a.tile_size };
+    let several = !job.aovs.is_empty() && ImageFormat::from_path(&job.out)? == ImageFormat::Exr;
     if let [aov] = job.aovs[..]
-        && passes == 1
+        && !several
     {
         return one_aov(a, &job, aov, accel.as_ref(), &options, &pool, &bar);
     }
-    let (film, stats) =
-        pool.install(|| render(scene, accel.as_ref(), &options, &|done| bar.set_position(done)))?;
-    if job.aovs.is_empty() {
-        bar.finish_and_clear();
-        write_image(&job.out, film.width(), film.height(), film.pixels(), job.exposure)
-            .context("cannot write the image")?;
-    } else {
-        let (layers, _) = pool.install(|| {
-            render_aovs(scene, accel.as_ref(), &job.aovs, &options, &|done| bar.set_position(pixels + done))
+    let (film, stats) = if several {
+        // The image and every AOV in one pass, into one EXR.
+        let start = Instant::now();
+        let (layers, rays) = pool.install(|| {
+            render_aovs(scene, accel.as_ref(), &job.aovs, true, &options, &|done| bar.set_position(done))
         })?;
+        let stats = RenderStats {
+            rays,
+            elapsed: start.elapsed(),
+            pixels,
+            non_finite_samples: layers.non_finite_samples,
+        };
+        let film = Film::from_pixels(layers.window, layers.image.clone().unwrap_or_default())
+            .context("the render returned the wrong number of pixels")?;
         bar.finish_and_clear();
         whitted_formats::aov_exr::write_exr_layers(
             &job.out,
@@ -70,7 +73,15 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             &layers,
         )
         .context("cannot write the image")?;
-    }
+        (film, stats)
+    } else {
+        let (film, stats) =
+            pool.install(|| render(scene, accel.as_ref(), &options, &|done| bar.set_position(done)))?;
+        bar.finish_and_clear();
+        write_image(&job.out, film.width(), film.height(), film.pixels(), job.exposure)
+            .context("cannot write the image")?;
+        (film, stats)
+    };
     if !a.quiet {
         summary(
             &job,

@@ -86,7 +86,15 @@ mod tests {
     #[test]
     fn layers_of_another_size_are_refused() {
         let window = CropWindow { x0: 0, y0: 0, x1: 2, y1: 2 };
-        let layers = AovLayers { window, depth: Some(vec![1.0; 3]), normal: None, prim: None, cost: None };
+        let layers = AovLayers {
+            window,
+            depth: Some(vec![1.0; 3]),
+            normal: None,
+            prim: None,
+            cost: None,
+            image: None,
+            non_finite_samples: 0,
+        };
         let path = std::env::temp_dir().join(format!("whitted-aov-exr-{}.exr", std::process::id()));
         let e = write_exr_layers(&path, 2, 2, &[glam::Vec3::ZERO; 4], &layers).unwrap_err().to_string();
         assert!(e.contains("the AOV layers do not match the 2x2 image"), "{e}");

@@ -84,6 +84,10 @@ pub struct AovLayers {
     pub prim: Option<Vec<u32>>,
     /// Traversal work of all the pixel's rays: nodes (or cells) visited and primitives tested.
     pub cost: Option<Vec<TraversalCounters>>,
+    /// The image itself, when asked for: bit-identical to [`render`](crate::render)'s.
+    pub image: Option<Vec<Vec3>>,
+    /// Samples of the image whose radiance was not finite and were counted as black.
+    pub non_finite_samples: u64,
 }
 
 /// The values of every AOV at one pixel (those not asked for stay at their default).
@@ -93,6 +97,8 @@ struct PixelAovs {
     normal: Vec3,
     prim: u32,
     cost: TraversalCounters,
+    radiance: Vec3,
+    non_finite: u32,
 }
 
 /// Renders `aov` of `scene`. Depth, normal and primitive id come from one camera ray
@@ -108,7 +114,7 @@ pub fn render_aov(
     options: &RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(AovImage, RayCounts), SceneError> {
-    let (layers, counts) = render_aovs(scene, accel, &[aov], options, progress)?;
+    let (layers, counts) = render_aovs(scene, accel, &[aov], false, options, progress)?;
     let data = match aov {
         Aov::Depth => AovData::Depth(layers.depth.unwrap_or_default()),
         Aov::Normal => AovData::Normal(layers.normal.unwrap_or_default()),
@@ -120,8 +126,11 @@ pub fn render_aov(
     Ok((AovImage { window: layers.window, data }, counts))
 }
 
-/// Renders every AOV in `aovs` in one pass over the pixels, as [`render_aov`] renders one:
-/// the camera ray through each pixel centre is traced once for depth, normal and id.
+/// Renders every AOV in `aovs`, and the image too when `with_image` holds, in one pass
+/// over the pixels, as [`render_aov`] renders one: the camera ray through each pixel
+/// centre is traced once for depth, normal and id, and the image's samples are traced
+/// once, counting their work when the cost is asked for (Mitsuba's `aov` integrator does
+/// the same alongside its image).
 ///
 /// # Errors
 /// A crop window outside the image.
@@ -129,6 +138,7 @@ pub fn render_aovs(
     scene: &Scene,
     accel: &dyn Accel,
     aovs: &[Aov],
+    with_image: bool,
     options: &RenderOptions,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(AovLayers, RayCounts), SceneError> {
@@ -155,16 +165,29 @@ pub fn render_aovs(
                 }
             }
         }
-        if want_cost {
+        if want_cost || with_image {
+            // The samples of `render`, in the same order with the same streams, so the
+            // image is the same to the bit; counted queries find the same hits.
             let mut q = CountedQueries::default();
+            let mut sum = Vec3::ZERO;
             for s in 0..spp {
                 let mut rng = Rng::for_pixel_sample(x, y, s, seed);
                 let u = stratified(s, spp, rng.next_vec2());
                 let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(u);
                 let ray = scene.camera.generate_ray(p, w, h);
-                let _ = integrator.radiance_with(&ray, &mut rng, counts, &mut q);
+                let l = if want_cost {
+                    integrator.radiance_with(&ray, &mut rng, counts, &mut q)
+                } else {
+                    integrator.radiance(&ray, &mut rng, counts)
+                };
+                if l.is_finite() {
+                    sum += l;
+                } else {
+                    out.non_finite += 1;
+                }
             }
             out.cost = q.0;
+            out.radiance = sum / spp as f32;
         }
         out
     });
@@ -174,6 +197,8 @@ pub fn render_aovs(
         normal: wants(Aov::Normal).then(|| px.iter().map(|p| p.normal).collect()),
         prim: wants(Aov::Prim).then(|| px.iter().map(|p| p.prim).collect()),
         cost: wants(Aov::Cost).then(|| px.iter().map(|p| p.cost).collect()),
+        image: with_image.then(|| px.iter().map(|p| p.radiance).collect()),
+        non_finite_samples: px.iter().map(|p| u64::from(p.non_finite)).sum(),
     };
     Ok((layers, counts))
 }
@@ -221,7 +246,7 @@ mod tests {
         let accel = build(AccelKind::Bvh, s.primitives().clone(), &BuildParams::default());
         let opts = RenderOptions { crop: Some(CropWindow { x0: 3, y0: 2, x1: 17, y1: 9 }), tile_size: 5 };
         let all = [Aov::Depth, Aov::Normal, Aov::Prim, Aov::Cost];
-        let (layers, _) = render_aovs(&s, accel.as_ref(), &all, &opts, &|_| {}).unwrap();
+        let (layers, _) = render_aovs(&s, accel.as_ref(), &all, true, &opts, &|_| {}).unwrap();
         let one = |a| render_aov(&s, accel.as_ref(), a, &opts, &|_| {}).unwrap().0.data;
         assert_eq!(AovData::Depth(layers.depth.clone().unwrap()), one(Aov::Depth));
         assert_eq!(AovData::Normal(layers.normal.unwrap()), one(Aov::Normal));
@@ -229,8 +254,11 @@ mod tests {
         let cost = layers.cost.unwrap();
         assert_eq!(AovData::Cost(cost.iter().map(TraversalCounters::total).collect()), one(Aov::Cost));
         assert!(cost.iter().all(|c| c.nodes > 0) && cost.iter().any(|c| c.primitives > 0));
-        let (only_depth, _) = render_aovs(&s, accel.as_ref(), &[Aov::Depth], &opts, &|_| {}).unwrap();
-        assert!(only_depth.normal.is_none() && only_depth.cost.is_none());
+        let (only_depth, _) = render_aovs(&s, accel.as_ref(), &[Aov::Depth], false, &opts, &|_| {}).unwrap();
+        assert!(only_depth.normal.is_none() && only_depth.cost.is_none() && only_depth.image.is_none());
         assert_eq!(only_depth.depth, layers.depth);
+        // The image of the same pass is the image of `render`, to the bit.
+        let (film, _) = crate::render(&s, accel.as_ref(), &opts, &|_| {}).unwrap();
+        assert_eq!(layers.image.as_deref(), Some(film.pixels()));
     }
 }
