@@ -131,6 +131,21 @@ macro_rules! walk8 {
                         let last = 31 - mask.leading_zeros();
                         current = n.child[(order >> (4 * last) & 7) as usize];
                         sp += mask.count_ones() as usize - 1;
+                        // The next to be popped, if it is a node: fetch the lines of its boxes
+                        // while the nearest child is walked (+6 % incoherent closest, +10 %
+                        // or more incoherent any-hit on the dragon in three alternating
+                        // timed runs; neutral on the bunny, which fits in cache).
+                        if sp > 0 {
+                            // SAFETY: entry sp - 1 was written by this store or an earlier one.
+                            let next = unsafe { refs[sp - 1].assume_init() };
+                            if next & LEAF == 0 {
+                                // Prefetching reads nothing: an address past the nodes is harmless.
+                                let p = nodes.as_ptr().wrapping_add(next as usize).cast::<i8>();
+                                _mm_prefetch::<_MM_HINT_T0>(p);
+                                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+                                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
+                            }
+                        }
                         continue;
                     }
                 }
