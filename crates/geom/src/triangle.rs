@@ -1,7 +1,8 @@
 //! Ray–triangle intersection: Möller–Trumbore and the watertight test of Woop, Benthin
-//! and Wald. Both see both faces, both reject degenerate triangles, and both return the
-//! same barycentrics: `u` weighs vertex 1 and `v` weighs vertex 2, so the hit point is
-//! (1 − u − v)·p₀ + u·p₁ + v·p₂.
+//! and Wald. Both see both faces and both return the same barycentrics: `u` weighs
+//! vertex 1 and `v` weighs vertex 2, so the hit point is (1 − u − v)·p₀ + u·p₁ + v·p₂.
+//! Möller–Trumbore rejects triangles of zero area in `f32`; the watertight test does not
+//! (see [`WatertightRay::intersect`]).
 
 #![allow(
     clippy::neg_cmp_op_on_partial_ord,
@@ -45,8 +46,9 @@ pub struct TriangleHit {
 }
 
 /// Whether the triangle has zero area in `f32` (coincident or collinear vertices) or a
-/// non-finite vertex. The scalar tests call this only on the hit path, where it is cheap;
-/// the 4-lane test decides it once per lane when it packs the triangles.
+/// non-finite vertex. Möller–Trumbore calls this on its hit path (its barycentrics are
+/// meaningless there); the watertight test does not need it (see
+/// [`WatertightRay::intersect`]).
 #[inline]
 #[must_use]
 pub fn is_degenerate(p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
@@ -170,8 +172,12 @@ impl WatertightRay {
     /// origin, shear them so the ray is the +z axis, and evaluate the three 2D edge
     /// functions at the origin; edge functions that come out exactly zero are evaluated
     /// again in `f64`, so a ray through a shared edge is claimed by at least one of the
-    /// two triangles. Hits closer than the error bound of t are rejected as unreliable
-    /// (pbrt-v4, §6.8.7, "Robust triangle intersections").
+    /// two triangles. Hits closer than the error bound of t are rejected as unreliable (pbrt-v4, §6.8.7, "Robust triangle intersections"),
+    /// unless the whole triangle lies in front of the origin (see `in_front`). Unlike
+    /// pbrt-v4, a triangle of zero area in `f32` is not rejected up front, as in Embree's
+    /// robust mode: far from the origin rounding collapses triangles of a closed mesh, and
+    /// the surface stays closed only with their edge functions (Woop et al. 2013, §3:
+    /// watertightness needs every edge evaluated alike by both triangles that share it).
     #[inline(always)]
     #[must_use]
     pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<TriangleHit> {
@@ -223,12 +229,29 @@ impl WatertightRay {
         if !(t >= self.t_min && t <= t_max) {
             return None;
         }
-        let delta_t = t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det);
-        if !(t > delta_t) || is_degenerate(p0, p1, p2) {
-            return None;
+        // A triangle of zero area in f32 is not rejected here: around one, its neighbours
+        // meet along edges they do not share with each other, and only its own edge
+        // functions (exact negatives of theirs) keep the surface closed.
+        if !in_front(t, [az, bz, cz]) {
+            let delta_t = t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det);
+            if !(t > delta_t) {
+                return None;
+            }
         }
         Some(TriangleHit { t, u: v * inv_det, v: w * inv_det })
     }
+}
+
+/// Whether a hit is surely in front of the origin without the t error bound: every vertex
+/// is (its sheared z, exact in sign, is positive), so t, a convex combination of the
+/// three z weighted by edge functions of one sign, is too. The bound is needed only for
+/// triangles that reach behind the origin; for a sliver, whose det is only rounding
+/// noise, it is so loose that it would reject every hit, and rays would slip through
+/// where rounding collapsed a triangle of a closed mesh.
+#[inline(always)]
+#[must_use]
+pub(crate) fn in_front(t: f32, z: [f32; 3]) -> bool {
+    t > 0.0 && z[0] > 0.0 && z[1] > 0.0 && z[2] > 0.0
 }
 
 /// The bound δt on the rounding error of a watertight hit's t, from the sheared vertex

@@ -5,11 +5,10 @@
 //! [`WatertightRay::intersect`](crate::triangle::WatertightRay::intersect), so it returns
 //! bit-identical hits; the rare steps that need more than 4-lane arithmetic (the `f64`
 //! re-evaluation of an edge function that came out exactly zero, the t error bound) run
-//! per lane in scalar code on the lanes that need them, and degenerate triangles are
-//! found once, when the four are packed.
+//! per lane in scalar code on the lanes that need them.
 
 use crate::ray::Ray;
-use crate::triangle::{TriangleHit, WatertightRay, is_degenerate, t_error_bound};
+use crate::triangle::{TriangleHit, WatertightRay, in_front, t_error_bound};
 use glam::{Vec3, Vec4};
 
 /// Four triangles in structure-of-arrays form: per vertex, the x, y and z of all four.
@@ -20,8 +19,8 @@ pub struct Triangle4 {
     /// `v[k][axis]` holds coordinate `axis` of vertex k of the four triangles.
     v: [[Vec4; 3]; 3],
     count: u32,
-    /// The lanes that can be hit: below `count` and not degenerate (`is_degenerate`,
-    /// decided once here instead of on every hit).
+    /// The lanes that can be hit: those below `count` (degenerate triangles included, as
+    /// in the scalar test).
     live: u32,
 }
 
@@ -40,11 +39,7 @@ impl Triangle4 {
                 *va = Vec4::new(lane(0)[k][axis], lane(1)[k][axis], lane(2)[k][axis], lane(3)[k][axis]);
             }
         }
-        let live = tris
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| !is_degenerate(t[0], t[1], t[2]))
-            .fold(0, |m, (i, _)| m | 1 << i);
+        let live = (1u32 << tris.len()) - 1;
         Self { v, count: tris.len() as u32, live }
     }
 
@@ -160,14 +155,18 @@ impl WatertightRay {
         while m != 0 {
             let i = m.trailing_zeros() as usize;
             m &= m - 1;
-            // The t error bound and degeneracy check of the scalar test.
-            let delta_t = t_error_bound(
-                [ax[i], bx[i], cx[i]],
-                [ay[i], by[i], cy[i]],
-                [az[i], bz[i], cz[i]],
-                [u[i], v[i], w[i]],
-                inv_det[i],
-            );
+            // The front test and t error bound of the scalar test.
+            let delta_t = if in_front(t[i], [az[i], bz[i], cz[i]]) {
+                f32::NEG_INFINITY
+            } else {
+                t_error_bound(
+                    [ax[i], bx[i], cx[i]],
+                    [ay[i], by[i], cy[i]],
+                    [az[i], bz[i], cz[i]],
+                    [u[i], v[i], w[i]],
+                    inv_det[i],
+                )
+            };
             if t[i] > delta_t {
                 hits[i] = TriangleHit { t: t[i], u: bu[i], v: bv[i] };
             } else {
