@@ -1,5 +1,8 @@
 //! KD-tree traversal (pbrt-v3 §4.5.3, after Jansen 1986 and Havran 2000): front to back
-//! through the cells the ray crosses, each visited over its own [t_near, t_far].
+//! through the cells the ray crosses, each visited over its own [t_near, t_far], widened
+//! at every split by the rounding error of the plane's t so that the visited intervals
+//! always contain the exact ones: a cell the ray crosses is never skipped, even where
+//! several planes meet (at the mesh's vertices, where the split planes lie).
 
 use super::KdTree;
 use crate::counters::Counter;
@@ -7,6 +10,12 @@ use crate::packed::{any_in, closest_in};
 use crate::primitive::{Hit, RayQuery};
 use crate::stack::Stack;
 use whitted_geom::Ray;
+use whitted_geom::float::gamma;
+
+/// The relative widening of a plane's t: 2γ₃, as the slab test widens t_far (Ize 2013,
+/// "Robust BVH Ray Traversal", JCGT 2(2), §3), covering the three roundings of
+/// (split − o)·(1/d) and the rounding of the widened value.
+const WIDEN: f32 = 2.0 * gamma(3);
 
 /// Deeper than any tree: the depth limit round(8 + 1.3·log₂ N) is 50 for N = 2³².
 const STACK: usize = 64;
@@ -56,14 +65,27 @@ impl KdTree {
                     // The ray lies in the plane: both sides, over the whole interval.
                     todo.push(Todo { node: second, t_min, t_max });
                     index = first;
-                } else if t_plane > t_max || t_plane < 0.0 {
+                } else if t_plane < 0.0 || (t_plane == 0.0 && o[axis] == split) {
+                    // The plane is behind the origin (the sign of t_plane is exact), or the
+                    // origin is on it and the ray goes into the first side.
                     index = first;
-                } else if t_plane < t_min {
-                    index = second;
                 } else {
-                    todo.push(Todo { node: second, t_min: t_plane, t_max });
-                    index = first;
-                    t_max = t_plane;
+                    // The plane is crossed somewhere in [lo, hi]: t_plane carries three
+                    // roundings (the subtraction, 1/d, the product), as the slab test's
+                    // t does (Ize 2013, §3). Each child is visited over its interval
+                    // widened to that range, so no cell the ray crosses near a corner is
+                    // skipped because the planes' t's rounded out of order.
+                    let (lo, hi) = (t_plane * (1.0 - WIDEN), t_plane * (1.0 + WIDEN));
+                    // The first side holds the ray before the crossing, the second after.
+                    match (t_min <= hi, lo <= t_max) {
+                        (true, true) => {
+                            todo.push(Todo { node: second, t_min: t_min.max(lo), t_max });
+                            index = first;
+                            t_max = t_max.min(hi);
+                        }
+                        (true, false) => index = first,
+                        _ => index = second,
+                    }
                 }
                 continue;
             }
