@@ -199,8 +199,23 @@ impl Layout {
         let hi = self.min + self.cell_size * Vec3::new((x + 1) as f32, (y + 1) as f32, (z + 1) as f32);
         // Rounding must never drop a primitive from a cell the ray may find it in: test
         // overlap against the cell widened by a little more than the rounding error.
-        let pad = self.cell_size * 1e-4 + (lo.abs().max(hi.abs())) * (4.0 * f32::EPSILON);
+        let pad = self.pad(lo.abs().max(hi.abs()));
         Aabb::new(lo - pad, hi + pad)
+    }
+
+    /// How far cells reach past their planes, at coordinates of magnitude `m`: 10⁻⁴ of a
+    /// cell plus 4 ULPs, more than the walk's rounding (the ray's position at a boundary,
+    /// computed in `f64` from `f32` planes, is off by at most an ULP of the coordinates).
+    fn pad(&self, m: Vec3) -> Vec3 {
+        self.cell_size * 1e-4 + m * (4.0 * f32::EPSILON)
+    }
+
+    /// The range of cells along each axis that the box `b`, padded as the cells are, may
+    /// overlap: a primitive just outside a cell is listed in it too.
+    fn cell_range(&self, b: &Aabb) -> ([u32; 3], [u32; 3]) {
+        let pad = self.pad(b.min.abs().max(b.max.abs()));
+        let (lo, hi) = (b.min - pad, b.max + pad);
+        ([0, 1, 2].map(|a| self.coord(lo[a], a)), [0, 1, 2].map(|a| self.coord(hi[a], a)))
     }
 
     fn index(&self, x: u32, y: u32, z: u32) -> usize {
@@ -209,14 +224,16 @@ impl Layout {
 
     /// How many cells the box `b` covers.
     fn box_cells(&self, b: &Aabb) -> usize {
-        (0..3).map(|a| (self.coord(b.max[a], a) - self.coord(b.min[a], a)) as usize + 1).product()
+        let (lo, hi) = self.cell_range(b);
+        (0..3).map(|a| (hi[a] - lo[a]) as usize + 1).product()
     }
 
-    /// The cells primitive `p` (box `b`) overlaps: every cell its box covers, kept when the
-    /// exact overlap test says so.
+    /// The cells primitive `p` (box `b`) overlaps: every cell its padded box covers, kept
+    /// when the exact overlap test against the padded cell says so. (The cell range was
+    /// once taken from the unpadded box, so the padding of the cells never reached a
+    /// primitive lying just outside one: rays the walk saw in that cell leaked.)
     fn cells_of(&self, p: &PackedPrim, b: &Aabb) -> Vec<u32> {
-        let lo = [self.coord(b.min.x, 0), self.coord(b.min.y, 1), self.coord(b.min.z, 2)];
-        let hi = [self.coord(b.max.x, 0), self.coord(b.max.y, 1), self.coord(b.max.z, 2)];
+        let (lo, hi) = self.cell_range(b);
         let mut out = Vec::new();
         for z in lo[2]..=hi[2] {
             for y in lo[1]..=hi[1] {
@@ -304,5 +321,32 @@ impl Grid {
             return Err(ValidationError::Unreferenced(self.prims[k].id()));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use whitted_geom::TriangleTest;
+
+    #[test]
+    fn a_primitive_just_outside_a_cell_is_listed_in_it() {
+        // Regression: the cells a primitive was tested against came from its unpadded box,
+        // so the cells' padding never reached a primitive just past a plane. Two triangles
+        // make a 2×1×1 grid with its plane at x = 1; the second lies 1e-6 past it.
+        let mut prims = PrimitiveSet::new(TriangleTest::Watertight);
+        let b = 1.0 + 1e-6;
+        let v = [
+            [Vec3::ZERO, Vec3::new(0.999, 0.0, 1.0), Vec3::new(0.5, 1.0, 0.5)],
+            [Vec3::new(b, 0.0, 0.0), Vec3::new(2.0, 0.0, 1.0), Vec3::new(1.5, 1.0, 0.5)],
+        ]
+        .concat();
+        prims.add_mesh(&v, &[[0, 1, 2], [3, 4, 5]]).unwrap();
+        let grid = Grid::new(Arc::new(prims), &GridParams { density: 1.0, ..GridParams::default() });
+        assert_eq!(grid.resolution(), [2, 1, 1]);
+        let plane = Layout::new(grid.bounds, grid.resolution).cell_box(1, 0, 0).min.x;
+        assert!(plane < 1.0 && b - plane < 2e-4, "the second triangle starts within the pad: {plane}");
+        let cell0 = &grid.cell_prims[grid.offsets[0] as usize..grid.offsets[1] as usize];
+        assert_eq!(cell0, &[0, 1], "the second triangle is within the padding of cell 0");
     }
 }
