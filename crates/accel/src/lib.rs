@@ -63,6 +63,7 @@ macro_rules! forward_accel {
     };
 }
 
+pub mod audit;
 mod brute;
 pub mod bvh;
 mod counters;

@@ -7,38 +7,11 @@
 
 mod common;
 
-use common::{Rng, read_obj};
+use common::{Rng, read_obj, structures};
 use rayon::prelude::*;
 use std::sync::Arc;
-use whitted_accel::{
-    Accel, BruteForce, Bvh, BvhLayout, BvhParams, BvhSplit, Grid, GridParams, Hit, KdParams, KdTree,
-    Primitive, PrimitiveSet,
-};
+use whitted_accel::{Accel, BruteForce, Hit, Primitive, PrimitiveSet};
 use whitted_geom::{Aabb, Ray, Sphere, Vec3};
-
-fn structures(prims: &Arc<PrimitiveSet>) -> Vec<(String, Box<dyn Accel>)> {
-    let mut out: Vec<(String, Box<dyn Accel>)> = Vec::new();
-    for split in [BvhSplit::Sah, BvhSplit::Middle, BvhSplit::EqualCounts] {
-        let p = BvhParams { split, ..BvhParams::default() };
-        out.push((format!("bvh/{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
-    }
-    let p = BvhParams { leaf_size: 8, bins: 4, ..BvhParams::default() };
-    out.push(("bvh/leaf8-bins4".into(), Box::new(Bvh::new(prims.clone(), &p))));
-    for split in [BvhSplit::Sah, BvhSplit::EqualCounts] {
-        let p = BvhParams { split, layout: BvhLayout::Binary, ..BvhParams::default() };
-        out.push((format!("bvh/binary-{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
-    }
-    out.push(("kdtree".into(), Box::new(KdTree::new(prims.clone(), &KdParams::default()))));
-    let p = KdParams { t_isect: 5.0, leaf_size: 4, ..KdParams::default() };
-    out.push(("kdtree/isect5-leaf4".into(), Box::new(KdTree::new(prims.clone(), &p))));
-    out.push(("grid".into(), Box::new(Grid::new(prims.clone(), &GridParams::default()))));
-    let p = GridParams { density: 0.25, ..GridParams::default() };
-    out.push(("grid/coarse".into(), Box::new(Grid::new(prims.clone(), &p))));
-    for (name, a) in &out {
-        a.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
-    }
-    out
-}
 
 /// A random point on a random primitive: rays aimed there hit something, often near an
 /// edge or a silhouette.

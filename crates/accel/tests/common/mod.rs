@@ -3,6 +3,10 @@
 #![allow(dead_code)]
 
 use std::collections::HashMap;
+use std::sync::Arc;
+use whitted_accel::{
+    Accel, Bvh, BvhLayout, BvhParams, BvhSplit, Grid, GridParams, KdParams, KdTree, PrimitiveSet,
+};
 use whitted_geom::Vec3;
 
 /// SplitMix64 (Steele, Lea & Flood 2014): a tiny seeded generator for tests.
@@ -141,4 +145,30 @@ pub fn read_obj(name: &str) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         }
     }
     (v, f)
+}
+
+/// Every structure and layout the tests compare, each validated: the BVH's splits and
+/// layouts, two KD-tree cost settings, a fine and a coarse grid.
+pub fn structures(prims: &Arc<PrimitiveSet>) -> Vec<(String, Box<dyn Accel>)> {
+    let mut out: Vec<(String, Box<dyn Accel>)> = Vec::new();
+    for split in [BvhSplit::Sah, BvhSplit::Middle, BvhSplit::EqualCounts] {
+        let p = BvhParams { split, ..BvhParams::default() };
+        out.push((format!("bvh/{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
+    }
+    let p = BvhParams { leaf_size: 8, bins: 4, ..BvhParams::default() };
+    out.push(("bvh/leaf8-bins4".into(), Box::new(Bvh::new(prims.clone(), &p))));
+    for split in [BvhSplit::Sah, BvhSplit::EqualCounts] {
+        let p = BvhParams { split, layout: BvhLayout::Binary, ..BvhParams::default() };
+        out.push((format!("bvh/binary-{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
+    }
+    out.push(("kdtree".into(), Box::new(KdTree::new(prims.clone(), &KdParams::default()))));
+    let p = KdParams { t_isect: 5.0, leaf_size: 4, ..KdParams::default() };
+    out.push(("kdtree/isect5-leaf4".into(), Box::new(KdTree::new(prims.clone(), &p))));
+    out.push(("grid".into(), Box::new(Grid::new(prims.clone(), &GridParams::default()))));
+    let p = GridParams { density: 0.25, ..GridParams::default() };
+    out.push(("grid/coarse".into(), Box::new(Grid::new(prims.clone(), &p))));
+    for (name, a) in &out {
+        a.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    out
 }
