@@ -212,3 +212,30 @@ fn structures_agree_on_the_bunny_and_the_teapot() {
         check_scene(name, p, 100_000);
     }
 }
+
+/// `positions` rotated about an oblique axis, scaled by `scale` and moved by `offset`, in
+/// `f64` and rounded once to `f32` (as a scene's transform would place them).
+fn transformed(positions: &[Vec3], scale: f64, offset: [f64; 3]) -> Vec<Vec3> {
+    let rotation = glam::DQuat::from_axis_angle(glam::DVec3::new(1.0, 2.0, -0.5).normalize(), 0.7);
+    positions
+        .iter()
+        .map(|p| (rotation * (scale * p.as_dvec3()) + glam::DVec3::from(offset)).as_vec3())
+        .collect()
+}
+
+#[test]
+fn structures_agree_on_transformed_meshes() {
+    // Rotated, scaled by 37 and moved from 10³ to 10⁶ away from the origin, where rounding
+    // to f32 leaves few bits for the mesh's detail.
+    for (name, offset) in [
+        ("bunny.obj", [1e3, -2e3, 5e2]),
+        ("teapot.obj", [4.1e4, 1.3e4, -2.2e4]),
+        ("bunny.obj", [-3e5, 7.5e4, 1e6]),
+        ("teapot.obj", [1e6, 1e6, -1e6]),
+    ] {
+        let (v, f) = read_obj(name);
+        let mut p = PrimitiveSet::default();
+        p.add_mesh(&transformed(&v, 37.0, offset), &f).unwrap();
+        check_scene(&format!("{name} at {offset:?}"), p, 40_000);
+    }
+}
