@@ -233,7 +233,8 @@ impl WatertightRay {
         // meet along edges they do not share with each other, and only its own edge
         // functions (exact negatives of theirs) keep the surface closed.
         if !in_front(t, [az, bz, cz]) {
-            let delta_t = t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det);
+            let delta_t =
+                t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det, self.sz);
             if !(t > delta_t) {
                 return None;
             }
@@ -255,16 +256,30 @@ pub(crate) fn in_front(t: f32, z: [f32; 3]) -> bool {
 }
 
 /// The bound δt on the rounding error of a watertight hit's t, from the sheared vertex
-/// coordinates, the edge functions and 1/det (pbrt-v4 §6.8.7, "Robust triangle
-/// intersections"): a hit with t ≤ δt may lie behind the origin and is rejected.
+/// coordinates, the edge functions, 1/det and the shear S_z = 1/d_z (pbrt-v4 §6.8.7,
+/// "Robust triangle intersections"): a hit with t ≤ δt may lie behind the origin and is
+/// rejected.
+///
+/// pbrt-v4 bounds the error of x′ = x − S_x·z by γ₅(|x| + |z|) but takes z after its
+/// scaling by S_z, which is the same only for a unit direction; for a short direction (a
+/// shadow ray spawned toward a nearby point) that made δt exceed every t and grazing hits
+/// were lost. The translated z before scaling, |z′|/|S_z|, is used here.
 #[inline(always)]
 #[must_use]
-pub(crate) fn t_error_bound(xt: [f32; 3], yt: [f32; 3], zt: [f32; 3], e: [f32; 3], inv_det: f32) -> f32 {
+pub(crate) fn t_error_bound(
+    xt: [f32; 3],
+    yt: [f32; 3],
+    zt: [f32; 3],
+    e: [f32; 3],
+    inv_det: f32,
+    sz: f32,
+) -> f32 {
     let max_abs = |v: [f32; 3]| v[0].abs().max(v[1].abs()).max(v[2].abs());
     let (max_xt, max_yt, max_zt, max_e) = (max_abs(xt), max_abs(yt), max_abs(zt), max_abs(e));
+    let max_z = max_zt / sz.abs();
     let delta_z = gamma(3) * max_zt;
-    let delta_x = gamma(5) * (max_xt + max_zt);
-    let delta_y = gamma(5) * (max_yt + max_zt);
+    let delta_x = gamma(5) * (max_xt + max_z);
+    let delta_y = gamma(5) * (max_yt + max_z);
     let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
     3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs()
 }

@@ -165,6 +165,7 @@ impl WatertightRay {
                     [az[i], bz[i], cz[i]],
                     [u[i], v[i], w[i]],
                     inv_det[i],
+                    self.shear().2,
                 )
             };
             if t[i] > delta_t {

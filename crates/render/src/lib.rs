@@ -36,6 +36,7 @@ pub mod mesh;
 pub mod optics;
 pub mod sampling;
 pub mod scene;
+pub mod self_hits;
 pub mod texture;
 pub mod tiles;
 
