@@ -106,16 +106,16 @@ fn run(per_origin: u64, brute_factor: u64) -> (Vec<(String, u64)>, Vec<String>) 
             let n = if sname == "brute" { per_origin * brute_factor } else { per_origin };
             for &(oname, origin) in &origins {
                 let probe = LeakProbe::new(&case.positions, &case.triangles, origin, 0x5EED ^ n);
-                let leaks = probe.count_leaks(accel.as_ref(), 0..n);
+                let (rays, leaks) = probe.count_leaks(accel.as_ref(), 0..n);
                 if oname == origins[0].0 {
-                    line += &format!(" {sname} {:.0}", leaks as f64 * 1e5 / n as f64);
+                    line += &format!(" {sname} {:.0}", leaks as f64 * 1e5 / rays as f64);
                 }
                 if leaks > 0 {
-                    failures.push(format!("{}, {sname}, from {oname}: {leaks} of {n} leaked", case.name));
+                    failures.push(format!("{}, {sname}, from {oname}: {leaks} of {rays} leaked", case.name));
                 }
                 match totals.iter_mut().find(|(s, _)| s == sname) {
-                    Some((_, t)) => *t += n,
-                    None => totals.push((sname.clone(), n)),
+                    Some((_, t)) => *t += rays,
+                    None => totals.push((sname.clone(), rays)),
                 }
             }
         }
@@ -213,7 +213,10 @@ fn leaks_through(
     let mut prims = PrimitiveSet::default();
     prims.add_mesh(&case.positions, &case.triangles).unwrap();
     let accel = build(Arc::new(prims));
-    LeakProbe::new(&case.positions, &case.triangles, origin, 3).count_leaks(accel.as_ref(), 0..n)
+    let (rays, leaks) =
+        LeakProbe::new(&case.positions, &case.triangles, origin, 3).count_leaks(accel.as_ref(), 0..n);
+    assert!(rays > n / 2, "{}: only {rays} of {n} probes are rays", case.name);
+    leaks
 }
 
 #[test]

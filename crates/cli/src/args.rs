@@ -24,6 +24,31 @@ pub enum Command {
     Bench(BenchArgs),
     /// Answer ray queries from a .npy file (closest hits or occlusion) into a .npy file.
     Trace(TraceArgs),
+    /// Check a mesh or scene: open and non-manifold edges, degenerate triangles, rays that
+    /// leak through shared edges and vertices in each structure, self-intersections.
+    Audit(AuditArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct AuditArgs {
+    /// A mesh (.obj, .ply, .gz) or a scene file (.toml, .pbrt, .gltf, .glb).
+    pub input: PathBuf,
+    /// Leak probes per structure: rays aimed at shared edges and vertices.
+    #[arg(long, value_name = "N", default_value_t = 1_000_000, value_parser = clap::value_parser!(u64).range(1..=(1 << 32)))]
+    pub rays: u64,
+    /// The structures to audit: `all`, or a comma-separated list (brute force tests every
+    /// triangle for every ray: slow on big meshes).
+    #[arg(long, value_name = "all|LIST", default_value = "bvh,kdtree,grid")]
+    pub accel: String,
+    /// Print the report as JSON on stdout instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// No progress bar.
+    #[arg(short, long)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Args)]

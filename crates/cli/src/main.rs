@@ -4,10 +4,12 @@
 //! usage error (from clap).
 
 mod args;
+mod audit;
 mod bench;
 mod heatmaps;
 mod info;
 mod plot;
+mod progress;
 mod raysets;
 mod render_cmd;
 mod scene_input;
@@ -34,6 +36,7 @@ fn main() -> ExitCode {
         args::Command::Info(a) => info::run(&a),
         args::Command::Bench(a) => bench::run_bench(&a),
         args::Command::Trace(a) => trace::run(&a),
+        args::Command::Audit(a) => audit::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

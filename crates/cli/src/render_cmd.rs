@@ -3,8 +3,6 @@
 use crate::args::{RenderArgs, build_params};
 use crate::scene_input::{default_output, load, pool};
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
-use std::io::IsTerminal;
 use std::time::Instant;
 use whitted_accel::build;
 use whitted_formats::{ImageFormat, write_image};
@@ -59,16 +57,7 @@ pub fn run(a: &RenderArgs) -> Result<()> {
 
     let window = a.crop.unwrap_or_else(|| scene.film.full_window());
     let pixels = u64::from(window.width()) * u64::from(window.height());
-    let bar = if a.quiet || !std::io::stderr().is_terminal() {
-        ProgressBar::hidden()
-    } else {
-        let style = ProgressStyle::with_template(
-            "{spinner} rendering [{bar:40}] {percent:>3}%  {elapsed_precise} elapsed, ETA {eta}",
-        )
-        .map(|s| s.progress_chars("=> "))
-        .unwrap_or_else(|_| ProgressStyle::default_bar());
-        ProgressBar::new(pixels).with_style(style)
-    };
+    let bar = crate::progress::bar(pixels, "rendering", a.quiet);
     let options = RenderOptions { crop: a.crop, tile_size: a.tile_size };
     if let Some(aov) = a.aov {
         let start = Instant::now();

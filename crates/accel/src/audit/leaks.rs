@@ -34,7 +34,8 @@ pub struct LeakTarget {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LeakOrigin {
     /// `depth` behind the surface (against the normal, within 73° of it): from inside a
-    /// closed mesh.
+    /// closed mesh. Probes that do not cross every triangle around the target the same
+    /// way are left out (`ray` returns `None`), as for `Outside`.
     Inside,
     /// In front of the surface, at distances from `depth` up to 10⁴·`depth`.
     Outside,
@@ -56,6 +57,11 @@ pub struct LeakRay {
 #[derive(Clone, Debug)]
 pub struct LeakProbe {
     targets: Vec<LeakTarget>,
+    /// Per target, the range of `fan` holding the triangles around it.
+    fans: Vec<(u32, u32)>,
+    fan: Vec<u32>,
+    /// Each triangle's unit normal (zero for one of zero area).
+    face_normals: Vec<Vec3>,
     edges: usize,
     origin: LeakOrigin,
     seed: u64,
@@ -72,13 +78,19 @@ impl LeakProbe {
         let mut vertex_normal = vec![glam::DVec3::ZERO; positions.len()];
         let mut vertex_open = vec![false; positions.len()];
         let mut shortest = vec![f32::INFINITY; positions.len()];
-        for &[a, b, c] in triangles {
+        let mut vertex_faces: Vec<Vec<u32>> = vec![Vec::new(); positions.len()];
+        let mut edge_faces: std::collections::HashMap<(u32, u32), Vec<u32>> =
+            std::collections::HashMap::with_capacity(uses.len());
+        let mut face_normals = Vec::with_capacity(triangles.len());
+        for (k, &[a, b, c]) in triangles.iter().enumerate() {
             let [pa, pb, pc] = [a, b, c].map(|i| positions[i as usize].as_dvec3());
             let n = (pb - pa).cross(pc - pa);
+            face_normals.push(n.normalize_or_zero().as_vec3());
             for (p, q) in [(a, b), (b, c), (c, a)] {
                 if p == q {
                     continue;
                 }
+                edge_faces.entry((p.min(q), p.max(q))).or_default().push(k as u32);
                 let len = positions[p as usize].distance(positions[q as usize]);
                 for v in [p, q] {
                     vertex_open[v as usize] |= uses[&(p.min(q), p.max(q))] != 2;
@@ -87,6 +99,7 @@ impl LeakProbe {
             }
             for v in [a, b, c] {
                 vertex_normal[v as usize] += n;
+                vertex_faces[v as usize].push(k as u32);
             }
         }
         let unit = |n: glam::DVec3| n.try_normalize().map(|n| n.as_vec3());
@@ -94,11 +107,17 @@ impl LeakProbe {
         let mut keys: Vec<(u32, u32)> = uses.iter().filter(|&(_, &n)| n == 2).map(|(&k, _)| k).collect();
         keys.sort_unstable();
         let mut targets = Vec::with_capacity(keys.len() + positions.len());
+        let (mut fans, mut fan) = (Vec::new(), Vec::new());
+        let mut add_fan = |faces: &[u32]| {
+            fans.push((fan.len() as u32, (fan.len() + faces.len()) as u32));
+            fan.extend_from_slice(faces);
+        };
         for (p, q) in keys {
             let (a, b) = (positions[p as usize], positions[q as usize]);
             if let Some(normal) = unit(vertex_normal[p as usize] + vertex_normal[q as usize]) {
                 let d = depth(a, shortest[p as usize].min(shortest[q as usize]));
                 targets.push(LeakTarget { a, b, normal, depth: d });
+                add_fan(&edge_faces[&(p, q)]);
             }
         }
         let edges = targets.len();
@@ -107,9 +126,10 @@ impl LeakProbe {
                 && shortest[i].is_finite()
             {
                 targets.push(LeakTarget { a, b: a, normal, depth: depth(a, shortest[i]) });
+                add_fan(&vertex_faces[i]);
             }
         }
-        Self { targets, edges, origin, seed }
+        Self { targets, fans, fan, face_normals, edges, origin, seed }
     }
 
     /// The targets: the edges first, then the vertices.
@@ -148,12 +168,37 @@ impl LeakProbe {
         if dist.is_nan() || dist <= 0.0 || !dir.is_finite() {
             return None;
         }
-        if matches!(self.origin, LeakOrigin::Point(..)) && (dir.dot(t.normal) / dist).abs() < 0.3 {
-            // Grazing: the ray, aimed to within rounding, may pass the silhouette.
+        let crosses = match self.origin {
+            // Not grazing: the ray, aimed to within rounding, could pass the silhouette.
+            LeakOrigin::Point(..) => (dir.dot(t.normal) / dist).abs() >= 0.3,
+            _ => self.crosses(i % n, dir / dist),
+        };
+        if !crosses {
             return None;
         }
         // Half the depth past the target, and at least 16 ULPs of t: a hit's t is rounded.
         Some(LeakRay { ray: Ray::new(origin, dir), t_leak: 1.0 + 0.5 * t.depth / dist + 16.0 * f32::EPSILON })
+    }
+
+    /// Whether a ray along `d` (unit) crosses every triangle around target `k` the same
+    /// way and not within 0.06° of its plane: it goes through the surface there rather
+    /// than touching a ridge or a crease (where, started on the wrong side of a thin part,
+    /// it may miss legitimately). Triangles of zero area are left out.
+    fn crosses(&self, k: u64, d: Vec3) -> bool {
+        let (lo, hi) = self.fans[k as usize];
+        let mut sign = 0.0f32;
+        for &f in &self.fan[lo as usize..hi as usize] {
+            let n = self.face_normals[f as usize];
+            if n == Vec3::ZERO {
+                continue;
+            }
+            let c = d.dot(n);
+            if c.abs() < 1e-3 || c * sign < 0.0 {
+                return false;
+            }
+            sign = c;
+        }
+        sign != 0.0
     }
 
     /// Whether `probe` leaks through `accel`: the closest hit is missing or past
@@ -166,10 +211,15 @@ impl LeakProbe {
         closest || !accel.occluded(&short)
     }
 
-    /// How many of probes `range` leak through `accel` (in parallel).
+    /// Of probes `range`, how many are rays (see [`LeakProbe::ray`]) and how many of those
+    /// leak through `accel` (in parallel).
     #[must_use]
-    pub fn count_leaks(&self, accel: &dyn Accel, range: std::ops::Range<u64>) -> u64 {
-        range.into_par_iter().filter(|&i| self.ray(i).is_some_and(|p| Self::leaks(accel, &p))).count() as u64
+    pub fn count_leaks(&self, accel: &dyn Accel, range: std::ops::Range<u64>) -> (u64, u64) {
+        range
+            .into_par_iter()
+            .filter_map(|i| self.ray(i))
+            .map(|p| (1, u64::from(Self::leaks(accel, &p))))
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
     }
 }
 
