@@ -12,6 +12,33 @@ use whitted_render::CropWindow;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// The memory reading an input may take, e.g. 2G, 512M or a byte count (default: the
+    /// available memory, within `ulimit -v`); larger inputs are refused with an error.
+    #[arg(long, global = true, value_name = "SIZE", value_parser = parse_bytes)]
+    pub memory_limit: Option<u64>,
+}
+
+/// A byte count with an optional K, M, G or T suffix (powers of 1024).
+pub fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (digits, shift) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => {
+            let shift = match c.to_ascii_uppercase() {
+                'K' => 10,
+                'M' => 20,
+                'G' => 30,
+                'T' => 40,
+                _ => return Err(format!("expected a size such as 2G or 512M, found \"{s}\"")),
+            };
+            (&t[..i], shift)
+        }
+        _ => (t, 0),
+    };
+    let n: u64 =
+        digits.trim().parse().map_err(|_| format!("expected a size such as 2G or 512M, found \"{s}\""))?;
+    n.checked_mul(1 << shift)
+        .filter(|&b| b > 0)
+        .ok_or_else(|| format!("the size must be positive and below 2⁶⁴, found \"{s}\""))
 }
 
 #[derive(Debug, Subcommand)]
@@ -156,6 +183,15 @@ pub fn parse_crop(s: &str) -> Result<CropWindow, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn byte_sizes() {
+        assert_eq!(parse_bytes("512M"), Ok(512 << 20));
+        assert_eq!(parse_bytes("2g"), Ok(2 << 30));
+        assert_eq!(parse_bytes("1000"), Ok(1000));
+        assert!(parse_bytes("0").is_err() && parse_bytes("2X").is_err() && parse_bytes("G").is_err());
+        assert!(parse_bytes("99999999999T").is_err());
+    }
 
     #[test]
     fn sizes_and_crops() {

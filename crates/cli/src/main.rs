@@ -31,6 +31,7 @@ fn main() -> ExitCode {
         eprintln!("error: internal error{at}: {msg} (this is a bug in whitted; please report it)");
     }));
     let cli = args::Cli::parse();
+    whitted_formats::io::set_memory_limit(cli.memory_limit);
     let result = match cli.command {
         args::Command::Render(a) => render_cmd::run(&a),
         args::Command::Info(a) => info::run(&a),

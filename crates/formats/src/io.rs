@@ -5,6 +5,7 @@ use flate2::read::MultiGzDecoder;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The most bytes a (possibly decompressed) input may expand to: a guard against
 /// decompression bombs, far above any mesh a CPU renderer can hold.
@@ -24,12 +25,92 @@ pub fn format_extension(path: &Path) -> Option<String> {
     inner.extension().map(|e| e.to_string_lossy().to_ascii_lowercase())
 }
 
-/// A buffered reader over the file, decompressing `.gz` files as they are read.
+/// The memory the readers may use, in bytes; 0 until set or first detected.
+static MEMORY_LIMIT: AtomicU64 = AtomicU64::new(0);
+
+/// Sets the memory the readers may allocate for one input (`None`: detect it again).
+pub fn set_memory_limit(bytes: Option<u64>) {
+    MEMORY_LIMIT.store(bytes.unwrap_or(0), Ordering::Relaxed);
+}
+
+/// The memory the readers may allocate: as set by [`set_memory_limit`], else the smaller
+/// of the available memory (`MemAvailable` in `/proc/meminfo`) and the address-space limit
+/// (`ulimit -v`, from `/proc/self/limits`); without either, [`MAX_INPUT_BYTES`].
+#[must_use]
+pub fn memory_limit() -> u64 {
+    let set = MEMORY_LIMIT.load(Ordering::Relaxed);
+    if set > 0 {
+        return set;
+    }
+    let field = |text: &str, key: &str| -> Option<u64> {
+        let line = text.lines().find(|l| l.starts_with(key))?;
+        line[key.len()..].split_whitespace().next()?.parse().ok()
+    };
+    let available = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| field(&t, "MemAvailable:"))
+        .map(|kib| kib.saturating_mul(1024));
+    let address_space =
+        std::fs::read_to_string("/proc/self/limits").ok().and_then(|t| field(&t, "Max address space"));
+    [available, address_space].into_iter().flatten().min().unwrap_or(MAX_INPUT_BYTES)
+}
+
+/// Refuses, before anything is allocated, an input whose header says it needs `bytes`
+/// when that exceeds [`memory_limit`]; `what` says what was counted.
 ///
 /// # Errors
-/// The file cannot be opened.
+/// The estimate exceeds the limit.
+pub fn check_estimate(path: &Path, what: &str, bytes: u64) -> Result<(), FormatError> {
+    let limit = memory_limit();
+    if bytes > limit {
+        return Err(FormatError::invalid(
+            path,
+            format!(
+                "{what} need about {} to read, more than the {} available (see --memory-limit)",
+                gib(bytes),
+                gib(limit)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Bytes in GiB, for messages.
+#[must_use]
+pub fn gib(bytes: u64) -> String {
+    format!("{:.2} GiB", bytes as f64 / f64::from(1u32 << 30))
+}
+
+/// `v.try_reserve(n)`, failing with an error naming `path` instead of aborting.
+///
+/// # Errors
+/// The allocation fails.
+pub fn try_reserve<T>(path: &Path, v: &mut Vec<T>, n: usize) -> Result<(), FormatError> {
+    v.try_reserve(n).map_err(|_| {
+        let bytes = (n as u64).saturating_mul(size_of::<T>() as u64);
+        FormatError::invalid(path, format!("out of memory allocating {}", gib(bytes)))
+    })
+}
+
+/// A buffered reader over the file, decompressing `.gz` files as they are read (the
+/// decompressed data is never held whole). Devices such as `/dev/zero` and directories
+/// are refused: they never end, or are not files.
+///
+/// # Errors
+/// The file cannot be opened, or is not a regular file or a pipe.
 pub fn open(path: &Path) -> Result<Box<dyn BufRead>, FormatError> {
     let file = File::open(path).map_err(|e| FormatError::io(path, &e))?;
+    let kind = file.metadata().map_err(|e| FormatError::io(path, &e))?.file_type();
+    if kind.is_dir() {
+        return Err(FormatError::invalid(path, "is a directory, not a file"));
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_char_device() || kind.is_block_device() || kind.is_socket() {
+            return Err(FormatError::invalid(path, "is a device, not a file"));
+        }
+    }
     if is_gzip(path) {
         Ok(Box::new(BufReader::new(MultiGzDecoder::new(file).take(MAX_INPUT_BYTES))))
     } else {
@@ -37,15 +118,33 @@ pub fn open(path: &Path) -> Result<Box<dyn BufRead>, FormatError> {
     }
 }
 
-/// The whole file as bytes, decompressed if it is `.gz`.
+/// The whole file as bytes, decompressed if it is `.gz`, read in pieces with fallible
+/// allocation.
 ///
 /// # Errors
-/// The file cannot be read, is corrupt gzip, or expands past [`MAX_INPUT_BYTES`].
+/// The file cannot be read, is corrupt gzip, or expands past [`MAX_INPUT_BYTES`] or half
+/// the [`memory_limit`].
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>, FormatError> {
+    // The text readers keep the text and what they parse from it: half the memory each.
+    let cap = MAX_INPUT_BYTES.min(memory_limit() / 2);
+    let mut source = open(path)?.take(cap.saturating_add(1));
     let mut out = Vec::new();
-    open(path)?.read_to_end(&mut out).map_err(|e| FormatError::io(path, &e))?;
-    if out.len() as u64 >= MAX_INPUT_BYTES {
-        return Err(FormatError::invalid(path, format!("expands to more than {MAX_INPUT_BYTES} bytes")));
+    let mut chunk = vec![0u8; 1 << 20];
+    loop {
+        let n = match source.read(&mut chunk) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(FormatError::io(path, &e)),
+        };
+        if (out.len() + n) as u64 > cap {
+            return Err(FormatError::invalid(
+                path,
+                format!("is (or expands to) more than {}, the memory this reader may use", gib(cap)),
+            ));
+        }
+        try_reserve(path, &mut out, n)?;
+        out.extend_from_slice(&chunk[..n]);
     }
     Ok(out)
 }

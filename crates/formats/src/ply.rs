@@ -3,13 +3,17 @@
 //! Reads `vertex` (x, y, z; optional nx, ny, nz; optional u, v or s, t or texture_u,
 //! texture_v) and `face` (`vertex_indices` or `vertex_index`, polygons fanned in order);
 //! other elements are read past. Counts in the header are not trusted: nothing is
-//! allocated ahead for them, and every face index is checked.
+//! allocated ahead for them, and every face index is checked; but a header whose counts
+//! would need more than the memory limit is refused before its payload is read (the
+//! parser's own vectors grow without a fallible allocation), and the header itself is
+//! bounded, so an endless input is an error.
 
 use crate::error::{FormatError, Location};
 use crate::io;
 use glam::{Vec2, Vec3};
 use ply_rs_bw::parser::{ParseError, Parser, Reader};
 use ply_rs_bw::ply::{DefaultElement, Property, PropertyAccess, PropertyAccessResult};
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 /// A parsed PLY mesh.
@@ -109,6 +113,41 @@ fn ply_error(path: &Path, e: &ParseError) -> FormatError {
     }
 }
 
+/// The most bytes a PLY header may take: far more than any real one, and a bound on what
+/// an endless input (a header without `end_header`) makes the reader hold.
+const MAX_HEADER_BYTES: u64 = 1 << 20;
+
+/// The memory reading one vertex takes: the parser's `Vertex` (36 bytes) and the position,
+/// normal and uv kept (32).
+const BYTES_PER_VERTEX: u64 = 68;
+
+/// The memory reading one triangle takes: the parser's `Face` (a 24-byte `Vec` and its
+/// three 8-byte indices, 48) and the 12-byte triangle kept.
+const BYTES_PER_FACE: u64 = 60;
+
+/// The header of `source`, read line by line up to `end_header` within
+/// [`MAX_HEADER_BYTES`], followed by the rest of `source`.
+fn bounded_header(path: &Path, mut source: impl BufRead) -> Result<impl BufRead, FormatError> {
+    let mut header = Vec::new();
+    loop {
+        let mut line = Vec::new();
+        let room = MAX_HEADER_BYTES - header.len() as u64;
+        let n =
+            (&mut source).take(room).read_until(b'\n', &mut line).map_err(|e| FormatError::io(path, &e))?;
+        header.extend_from_slice(&line);
+        if line.trim_ascii_end() == b"end_header" {
+            break;
+        }
+        if n == 0 || header.len() as u64 >= MAX_HEADER_BYTES {
+            return Err(FormatError::invalid(
+                path,
+                format!("no \"end_header\" line in the first {} bytes: not a PLY header", header.len()),
+            ));
+        }
+    }
+    Ok(std::io::Cursor::new(header).chain(source))
+}
+
 /// Reads the PLY file at `path` (`.gz` is decompressed).
 ///
 /// # Errors
@@ -122,11 +161,17 @@ pub fn read_ply(path: &Path) -> Result<PlyMesh, FormatError> {
 /// # Errors
 /// As [`read_ply`].
 pub fn parse_ply(path: &Path, source: impl std::io::BufRead) -> Result<PlyMesh, FormatError> {
-    let mut reader = Reader::new(source);
+    let mut reader = Reader::new(bounded_header(path, source)?);
     let header = Parser::<DefaultElement>::new().read_header(&mut reader).map_err(|e| ply_error(path, &e))?;
-    if !header.elements.contains_key("vertex") {
+    let Some(vertices) = header.elements.get("vertex") else {
         return Err(FormatError::invalid(path, "the PLY header declares no \"vertex\" element"));
-    }
+    };
+    let (nv, nf) = (vertices.count as u64, header.elements.get("face").map_or(0, |f| f.count as u64));
+    io::check_estimate(
+        path,
+        &format!("the {nv} vertices and {nf} faces its header declares"),
+        nv.saturating_mul(BYTES_PER_VERTEX).saturating_add(nf.saturating_mul(BYTES_PER_FACE)),
+    )?;
     let mut out = PlyMesh::default();
     let mut faces: Vec<Face> = Vec::new();
     for (name, element) in &header.elements {
@@ -141,7 +186,8 @@ pub fn parse_ply(path: &Path, source: impl std::io::BufRead) -> Result<PlyMesh, 
                     .map_err(|e| ply_error(path, &e))?;
                 let with_normals = vs.iter().all(|v| v.seen & 7 == 7);
                 let with_uvs = vs.iter().all(|v| v.seen & 24 == 24);
-                out.positions = vs.iter().map(|v| Vec3::from(v.p)).collect();
+                io::try_reserve(path, &mut out.positions, vs.len())?;
+                out.positions.extend(vs.iter().map(|v| Vec3::from(v.p)));
                 if with_normals && !vs.is_empty() {
                     out.normals = vs.iter().map(|v| Vec3::from(v.n)).collect();
                 }
@@ -162,6 +208,7 @@ pub fn parse_ply(path: &Path, source: impl std::io::BufRead) -> Result<PlyMesh, 
         }
     }
     let n = out.positions.len() as i64;
+    io::try_reserve(path, &mut out.indices, faces.len())?;
     for (f, face) in faces.iter().enumerate() {
         if face.indices.len() < 3 {
             return Err(FormatError::invalid(
@@ -187,6 +234,27 @@ pub fn parse_ply(path: &Path, source: impl std::io::BufRead) -> Result<PlyMesh, 
 mod tests {
     use super::*;
     use std::io::Write;
+
+    #[test]
+    fn a_header_too_big_for_memory_is_refused_before_reading() {
+        let text = "ply\nformat ascii 1.0\nelement vertex 100000000000\nproperty float x\nproperty float y\n\
+            property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n";
+        let e = parse_ply(Path::new("huge.ply"), text.as_bytes()).unwrap_err().to_string();
+        assert!(
+            e.contains("100000000000 vertices") && e.contains("GiB") && e.contains("--memory-limit"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn an_endless_input_is_an_error() {
+        let e = parse_ply(Path::new("zero"), std::io::BufReader::new(std::io::repeat(0)))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("end_header"), "{e}");
+        let e = parse_ply(Path::new("lines"), std::io::BufReader::new(std::io::repeat(b'\n'))).unwrap_err();
+        assert!(e.to_string().contains("end_header"), "{e}");
+    }
 
     fn write_temp(name: &str, bytes: &[u8]) -> std::path::PathBuf {
         let dir = std::env::temp_dir().join(format!("whitted-ply-{}", std::process::id()));

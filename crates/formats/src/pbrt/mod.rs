@@ -892,10 +892,12 @@ impl Reader {
                 let _ = p.string("displacement");
                 let _ = p.float("edgelength", 1.0);
                 let m = read_ply(&file).map_err(|e| match e {
-                    FormatError::Io { message, .. } => FormatError::at(
-                        at.clone(),
-                        format!("Shape \"plymesh\": cannot read \"{}\": {message}", file.display()),
-                    ),
+                    FormatError::Io { message, .. } | FormatError::Invalid { message, .. } => {
+                        FormatError::at(
+                            at.clone(),
+                            format!("Shape \"plymesh\": cannot read \"{}\": {message}", file.display()),
+                        )
+                    }
                     other => other,
                 })?;
                 Mesh {
