@@ -124,23 +124,25 @@ fn run(per_origin: u64, brute_factor: u64) -> (Vec<(String, u64)>, Vec<String>) 
     (totals, failures)
 }
 
-#[test]
-fn no_structure_leaks_at_shared_edges_and_vertices() {
-    let (totals, failures) = run(25_000, 3);
+/// Runs [`run`] and checks that every structure traced at least `at_least` probes and
+/// none leaked.
+fn assert_no_leaks(per_origin: u64, at_least: u64) {
+    let (totals, failures) = run(per_origin, 3);
     for (s, n) in &totals {
-        assert!(*n >= 1_000_000, "{s}: only {n} probes");
+        assert!(*n >= at_least, "{s}: only {n} probes");
     }
     assert!(failures.is_empty(), "{} leaking configurations:\n{}", failures.len(), failures.join("\n"));
 }
 
 #[test]
+fn no_structure_leaks_at_shared_edges_and_vertices() {
+    assert_no_leaks(25_000, 1_000_000);
+}
+
+#[test]
 #[ignore = "10⁷ probes per structure: minutes"]
 fn no_structure_leaks_in_ten_million_probes() {
-    let (totals, failures) = run(250_000, 3);
-    for (s, n) in &totals {
-        assert!(*n >= 10_000_000, "{s}: only {n} probes");
-    }
-    assert!(failures.is_empty(), "{} leaking configurations:\n{}", failures.len(), failures.join("\n"));
+    assert_no_leaks(250_000, 10_000_000);
 }
 
 #[test]

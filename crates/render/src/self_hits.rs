@@ -7,6 +7,7 @@
 
 use crate::optics::{reflect, refract};
 use rayon::prelude::*;
+use whitted_accel::audit::SplitMix;
 use whitted_accel::{Accel, Primitive, PrimitiveSet};
 use whitted_geom::triangle::is_degenerate;
 use whitted_geom::{Vec3, spawn_ray, spawn_ray_to};
@@ -36,30 +37,12 @@ impl SelfHits {
     }
 }
 
-/// SplitMix64 (Steele, Lea & Flood 2014), one stream per sample.
-struct Rng(u64);
+/// Hemisphere directions from the audit's SplitMix64 streams, one per sample.
+trait Hemisphere {
+    fn hemisphere(&mut self, n: Vec3, min_cos: f32) -> Vec3;
+}
 
-impl Rng {
-    fn f32(&mut self) -> f32 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-    }
-
-    /// A uniform unit vector.
-    fn direction(&mut self) -> Vec3 {
-        loop {
-            let v = Vec3::new(self.f32(), self.f32(), self.f32()) * 2.0 - 1.0;
-            if v.length_squared() <= 1.0
-                && let Some(v) = v.try_normalize()
-            {
-                return v;
-            }
-        }
-    }
-
+impl Hemisphere for SplitMix {
     /// A unit vector in the hemisphere about `n`, at least `min_cos` from the plane.
     fn hemisphere(&mut self, n: Vec3, min_cos: f32) -> Vec3 {
         loop {
@@ -75,7 +58,7 @@ impl Rng {
 /// A surface point of primitive `id`: the point, its unit geometric normal, and the
 /// primitive's size (a triangle's longest edge, a sphere's radius). `None` for a triangle
 /// of zero area in `f32`, which has no normal to offset along.
-fn surface_point(prims: &PrimitiveSet, id: u32, rng: &mut Rng) -> Option<(Vec3, Vec3, f32)> {
+fn surface_point(prims: &PrimitiveSet, id: u32, rng: &mut SplitMix) -> Option<(Vec3, Vec3, f32)> {
     match prims.primitive(id) {
         Primitive::Triangle([a, b, c]) => {
             if is_degenerate(a, b, c) {
@@ -111,7 +94,7 @@ pub fn count_self_hits(
     (0..points)
         .into_par_iter()
         .map(|i| {
-            let mut rng = Rng(seed ^ i.wrapping_mul(0xD1B5_4A32_D192_ED03));
+            let mut rng = SplitMix(seed ^ i.wrapping_mul(0xD1B5_4A32_D192_ED03));
             let id = (rng.f32() as f64 * prims.len() as f64) as u32 % prims.len() as u32;
             let mut out = SelfHits::default();
             let Some((p, n, size)) = surface_point(prims, id, &mut rng).filter(|_| prims.is_finite(id))

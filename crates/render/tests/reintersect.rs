@@ -6,43 +6,38 @@
 #![allow(clippy::unwrap_used, reason = "a test fails by panicking")]
 
 use std::sync::Arc;
+use whitted_accel::audit::SplitMix;
 use whitted_accel::{AccelKind, BuildParams, PrimitiveSet, build};
 use whitted_geom::{Ray, Sphere, Vec3};
 use whitted_render::self_hits::count_self_hits;
 
-/// SplitMix64, for the scenes.
-struct Rng(u64);
-impl Rng {
-    fn f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn point(&mut self, centre: [f64; 3], scale: f64) -> Vec3 {
-        let [x, y, z] = centre;
-        let mut c = || scale * (2.0 * self.f64() - 1.0);
-        Vec3::new((x + c()) as f32, (y + c()) as f32, (z + c()) as f32)
-    }
+/// Seeded points for the scenes.
+fn point(rng: &mut SplitMix, centre: [f64; 3], scale: f64) -> Vec3 {
+    let [x, y, z] = centre;
+    let mut c = || scale * (2.0 * rng.f64() - 1.0);
+    Vec3::new((x + c()) as f32, (y + c()) as f32, (z + c()) as f32)
 }
 
 /// 600 triangles of about a tenth of `scale` and 60 spheres within `scale` of `centre`,
 /// placed in f64 and rounded once to f32.
 fn scene(centre: [f64; 3], scale: f64, seed: u64) -> PrimitiveSet {
-    let mut rng = Rng(seed);
+    let mut rng = SplitMix(seed);
     let mut v = Vec::new();
     for _ in 0..600 {
-        let c = rng.point(centre, scale);
+        let c = point(&mut rng, centre, scale);
         let c = [f64::from(c.x), f64::from(c.y), f64::from(c.z)];
-        v.extend([rng.point(c, 0.1 * scale), rng.point(c, 0.1 * scale), rng.point(c, 0.1 * scale)]);
+        v.extend([
+            point(&mut rng, c, 0.1 * scale),
+            point(&mut rng, c, 0.1 * scale),
+            point(&mut rng, c, 0.1 * scale),
+        ]);
     }
     let idx: Vec<[u32; 3]> = (0..600u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
     let mut p = PrimitiveSet::default();
     p.add_mesh(&v, &idx).unwrap();
     for _ in 0..60 {
         let r = (0.02 + 0.05 * rng.f64()) * scale;
-        p.add_sphere(Sphere::new(rng.point(centre, scale), r as f32)).unwrap();
+        p.add_sphere(Sphere::new(point(&mut rng, centre, scale), r as f32)).unwrap();
     }
     p
 }
@@ -106,7 +101,7 @@ fn grazing_rays_still_hit() {
         let prims = Arc::new(scene(centre, scale, 11));
         for kind in [AccelKind::Brute, AccelKind::Bvh, AccelKind::KdTree, AccelKind::Grid] {
             let accel = build(kind, prims.clone(), &BuildParams::default());
-            let mut rng = Rng(13);
+            let mut rng = SplitMix(13);
             let mut lost = 0;
             for id in 0..600u32 {
                 let [a, b, c] = prims.triangle(id);
