@@ -40,10 +40,10 @@ pub mod self_hits;
 pub mod texture;
 pub mod tiles;
 
-pub use aov::{Aov, AovData, AovImage, render_aov};
+pub use aov::{Aov, AovData, AovImage, AovLayers, render_aov, render_aovs};
 pub use camera::{Camera, Projection};
 pub use error::SceneError;
-pub use film::{CropWindow, Film, FilmSettings, Filter};
+pub use film::{CropWindow, Film, FilmSettings, Filter, FilterSampler};
 pub use integrator::{CountedQueries, PlainQueries, Queries, RayCounts, Whitted};
 pub use light::Light;
 pub use material::{Dielectric, Material, MaterialId, MirrorFresnel};

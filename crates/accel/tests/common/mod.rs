@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::sync::Arc;
 use whitted_accel::{
-    Accel, Bvh, BvhLayout, BvhParams, BvhSplit, Grid, GridParams, KdParams, KdTree, PrimitiveSet,
+    Accel, Bvh, BvhLayout, BvhParams, BvhSplit, Grid, GridParams, Isa, KdParams, KdTree, PrimitiveSet,
 };
 use whitted_geom::Vec3;
 
@@ -128,6 +128,17 @@ pub fn structures(prims: &Arc<PrimitiveSet>) -> Vec<(String, Box<dyn Accel>)> {
     for split in [BvhSplit::Sah, BvhSplit::EqualCounts] {
         let p = BvhParams { split, layout: BvhLayout::Binary, ..BvhParams::default() };
         out.push((format!("bvh/binary-{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
+    }
+    let p = BvhParams { layout: BvhLayout::Wide4, ..BvhParams::default() };
+    out.push(("bvh/wide4".into(), Box::new(Bvh::new(prims.clone(), &p))));
+    // Every instruction set of the 8-wide walk this CPU runs, forced.
+    for isa in Isa::supported() {
+        let p = BvhParams { layout: BvhLayout::Wide8, isa, ..BvhParams::default() };
+        let bvh = Bvh::new(prims.clone(), &p);
+        assert_eq!(bvh.isa(), isa, "the walk asked for is the one used");
+        out.push((format!("bvh/wide8-{}", isa.name()), Box::new(bvh)));
+        let p = BvhParams { leaf_size: 8, ..p };
+        out.push((format!("bvh/wide8-{}-leaf8", isa.name()), Box::new(Bvh::new(prims.clone(), &p))));
     }
     out.push(("kdtree".into(), Box::new(KdTree::new(prims.clone(), &KdParams::default()))));
     let p = KdParams { t_isect: 5.0, leaf_size: 4, ..KdParams::default() };
