@@ -7,49 +7,11 @@
 
 mod common;
 
-use common::{Rng, read_obj};
+use common::{Rng, read_obj, structures};
 use rayon::prelude::*;
 use std::sync::Arc;
-use whitted_accel::{
-    Accel, BruteForce, Bvh, BvhLayout, BvhParams, BvhSplit, Grid, GridParams, Hit, Isa, KdParams, KdTree,
-    Primitive, PrimitiveSet,
-};
+use whitted_accel::{Accel, BruteForce, Hit, Primitive, PrimitiveSet};
 use whitted_geom::{Aabb, Ray, Sphere, Vec3};
-
-fn structures(prims: &Arc<PrimitiveSet>) -> Vec<(String, Box<dyn Accel>)> {
-    let mut out: Vec<(String, Box<dyn Accel>)> = Vec::new();
-    for split in [BvhSplit::Sah, BvhSplit::Middle, BvhSplit::EqualCounts] {
-        let p = BvhParams { split, ..BvhParams::default() };
-        out.push((format!("bvh/{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
-    }
-    let p = BvhParams { leaf_size: 8, bins: 4, ..BvhParams::default() };
-    out.push(("bvh/leaf8-bins4".into(), Box::new(Bvh::new(prims.clone(), &p))));
-    for split in [BvhSplit::Sah, BvhSplit::EqualCounts] {
-        let p = BvhParams { split, layout: BvhLayout::Binary, ..BvhParams::default() };
-        out.push((format!("bvh/binary-{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
-    }
-    let p = BvhParams { layout: BvhLayout::Wide4, ..BvhParams::default() };
-    out.push(("bvh/wide4".into(), Box::new(Bvh::new(prims.clone(), &p))));
-    // Every instruction set of the 8-wide walk this CPU runs, forced.
-    for isa in Isa::supported() {
-        let p = BvhParams { layout: BvhLayout::Wide8, isa, ..BvhParams::default() };
-        let bvh = Bvh::new(prims.clone(), &p);
-        assert_eq!(bvh.isa(), isa, "the walk asked for is the one used");
-        out.push((format!("bvh/wide8-{}", isa.name()), Box::new(bvh)));
-        let p = BvhParams { leaf_size: 8, ..p };
-        out.push((format!("bvh/wide8-{}-leaf8", isa.name()), Box::new(Bvh::new(prims.clone(), &p))));
-    }
-    out.push(("kdtree".into(), Box::new(KdTree::new(prims.clone(), &KdParams::default()))));
-    let p = KdParams { t_isect: 5.0, leaf_size: 4, ..KdParams::default() };
-    out.push(("kdtree/isect5-leaf4".into(), Box::new(KdTree::new(prims.clone(), &p))));
-    out.push(("grid".into(), Box::new(Grid::new(prims.clone(), &GridParams::default()))));
-    let p = GridParams { density: 0.25, ..GridParams::default() };
-    out.push(("grid/coarse".into(), Box::new(Grid::new(prims.clone(), &p))));
-    for (name, a) in &out {
-        a.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
-    }
-    out
-}
 
 /// A random point on a random primitive: rays aimed there hit something, often near an
 /// edge or a silhouette.
@@ -248,5 +210,32 @@ fn structures_agree_on_the_bunny_and_the_teapot() {
         let mut p = PrimitiveSet::default();
         p.add_mesh(&v, &f).unwrap();
         check_scene(name, p, 100_000);
+    }
+}
+
+/// `positions` rotated about an oblique axis, scaled by `scale` and moved by `offset`, in
+/// `f64` and rounded once to `f32` (as a scene's transform would place them).
+fn transformed(positions: &[Vec3], scale: f64, offset: [f64; 3]) -> Vec<Vec3> {
+    let rotation = glam::DQuat::from_axis_angle(glam::DVec3::new(1.0, 2.0, -0.5).normalize(), 0.7);
+    positions
+        .iter()
+        .map(|p| (rotation * (scale * p.as_dvec3()) + glam::DVec3::from(offset)).as_vec3())
+        .collect()
+}
+
+#[test]
+fn structures_agree_on_transformed_meshes() {
+    // Rotated, scaled by 37 and moved from 10³ to 10⁶ away from the origin, where rounding
+    // to f32 leaves few bits for the mesh's detail.
+    for (name, offset) in [
+        ("bunny.obj", [1e3, -2e3, 5e2]),
+        ("teapot.obj", [4.1e4, 1.3e4, -2.2e4]),
+        ("bunny.obj", [-3e5, 7.5e4, 1e6]),
+        ("teapot.obj", [1e6, 1e6, -1e6]),
+    ] {
+        let (v, f) = read_obj(name);
+        let mut p = PrimitiveSet::default();
+        p.add_mesh(&transformed(&v, 37.0, offset), &f).unwrap();
+        check_scene(&format!("{name} at {offset:?}"), p, 40_000);
     }
 }

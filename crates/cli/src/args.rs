@@ -15,6 +15,33 @@ use whitted_render::scene::MAX_DEPTH_LIMIT;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// The memory reading an input may take, e.g. 2G, 512M or a byte count (default: the
+    /// available memory, within `ulimit -v`); larger inputs are refused with an error.
+    #[arg(long, global = true, value_name = "SIZE", value_parser = parse_bytes)]
+    pub memory_limit: Option<u64>,
+}
+
+/// A byte count with an optional K, M, G or T suffix (powers of 1024).
+pub fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (digits, shift) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => {
+            let shift = match c.to_ascii_uppercase() {
+                'K' => 10,
+                'M' => 20,
+                'G' => 30,
+                'T' => 40,
+                _ => return Err(format!("expected a size such as 2G or 512M, found \"{s}\"")),
+            };
+            (&t[..i], shift)
+        }
+        _ => (t, 0),
+    };
+    let n: u64 =
+        digits.trim().parse().map_err(|_| format!("expected a size such as 2G or 512M, found \"{s}\""))?;
+    n.checked_mul(1 << shift)
+        .filter(|&b| b > 0)
+        .ok_or_else(|| format!("the size must be positive and below 2⁶⁴, found \"{s}\""))
 }
 
 #[derive(Debug, Subcommand)]
@@ -27,10 +54,35 @@ pub enum Command {
     Bench(BenchArgs),
     /// Answer ray queries from a .npy file (closest hits or occlusion) into a .npy file.
     Trace(TraceArgs),
+    /// Check a mesh or scene: open and non-manifold edges, degenerate triangles, rays that
+    /// leak through shared edges and vertices in each structure, self-intersections.
+    Audit(AuditArgs),
     /// Print a shell completion script: `whitted completions bash > whitted.bash`.
     Completions(CompletionsArgs),
     /// Print the manual page (roff): `whitted man > whitted.1`.
     Man,
+}
+
+#[derive(Debug, Args)]
+pub struct AuditArgs {
+    /// A mesh (.obj, .ply, .gz) or a scene file (.toml, .pbrt, .gltf, .glb).
+    pub input: PathBuf,
+    /// Leak probes per structure: rays aimed at shared edges and vertices.
+    #[arg(long, value_name = "N", default_value_t = 1_000_000, value_parser = clap::value_parser!(u64).range(1..=(1 << 32)))]
+    pub rays: u64,
+    /// The structures to audit: `all`, or a comma-separated list (brute force tests every
+    /// triangle for every ray: slow on big meshes).
+    #[arg(long, value_name = "all|LIST", default_value = "bvh,kdtree,grid")]
+    pub accel: String,
+    /// Print the report as JSON on stdout instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..))]
+    pub threads: Option<u16>,
+    /// No progress bar.
+    #[arg(short, long)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Args)]
@@ -203,6 +255,15 @@ pub fn parse_crop(s: &str) -> Result<CropWindow, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn byte_sizes() {
+        assert_eq!(parse_bytes("512M"), Ok(512 << 20));
+        assert_eq!(parse_bytes("2g"), Ok(2 << 30));
+        assert_eq!(parse_bytes("1000"), Ok(1000));
+        assert!(parse_bytes("0").is_err() && parse_bytes("2X").is_err() && parse_bytes("G").is_err());
+        assert!(parse_bytes("99999999999T").is_err());
+    }
 
     #[test]
     fn sizes_and_crops() {

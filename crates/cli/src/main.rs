@@ -1,7 +1,8 @@
 //! `whitted`: the command-line front end of the whitted ray tracer. Its subcommands render
 //! a scene (`render`, also to AOVs), describe it and its acceleration structures (`info`),
 //! compare the structures on the same rays (`bench`), answer ray queries from NumPy files
-//! (`trace`), and print shell completions (`completions`) and a manual page (`man`).
+//! (`trace`), check a mesh for leaks and flaws (`audit`), and print shell completions
+//! (`completions`) and a manual page (`man`).
 //!
 //! ```sh
 //! whitted render scenes/cornell.toml --spp 16 -o cornell.png
@@ -13,11 +14,13 @@
 //! usage error (from clap, or an [`args::UsageError`] found once the scene is known).
 
 mod args;
+mod audit;
 mod bench;
 mod heatmaps;
 mod info;
 mod output;
 mod plot;
+mod progress;
 mod raysets;
 mod render_cmd;
 mod scene_input;
@@ -40,11 +43,13 @@ fn main() -> ExitCode {
         eprintln!("error: internal error{at}: {msg} (this is a bug in whitted; please report it)");
     }));
     let cli = args::Cli::parse();
+    whitted_formats::io::set_memory_limit(cli.memory_limit);
     let result = match cli.command {
         args::Command::Render(a) => render_cmd::run(&a),
         args::Command::Info(a) => info::run(&a),
         args::Command::Bench(a) => bench::run_bench(&a),
         args::Command::Trace(a) => trace::run(&a),
+        args::Command::Audit(a) => audit::run(&a),
         args::Command::Completions(a) => completions(a.shell),
         args::Command::Man => man(),
     };

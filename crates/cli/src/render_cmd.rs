@@ -5,8 +5,7 @@ use crate::output::check_writable;
 use crate::scene_input::{default_output, load, pool, warn_if_empty};
 use crate::text::count;
 use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
-use std::io::IsTerminal;
+use indicatif::ProgressBar;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 use whitted_accel::{Accel, build};
@@ -42,7 +41,7 @@ pub fn run(a: &RenderArgs) -> Result<()> {
 
     let window = a.crop.unwrap_or_else(|| scene.film.full_window());
     let pixels = u64::from(window.width()) * u64::from(window.height());
-    let bar = progress_bar(a.quiet, pixels);
+    let bar = crate::progress::bar(pixels, "rendering", a.quiet);
     let options = RenderOptions { crop: a.crop, tile_size: a.tile_size };
     let several = !job.aovs.is_empty() && ImageFormat::from_path(&job.out)? == ImageFormat::Exr;
     if let [aov] = job.aovs[..]
@@ -163,18 +162,6 @@ fn prepare(a: &RenderArgs, aovs: Vec<Aov>) -> Result<Job> {
         }
     };
     Ok(Job { scene, exposure, out, aovs })
-}
-
-fn progress_bar(quiet: bool, len: u64) -> ProgressBar {
-    if quiet || !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let style = ProgressStyle::with_template(
-        "{spinner} rendering [{bar:40}] {percent:>3}%  {elapsed_precise} elapsed, ETA {eta}",
-    )
-    .map(|s| s.progress_chars("=> "))
-    .unwrap_or_else(|_| ProgressStyle::default_bar());
-    ProgressBar::new(len).with_style(style)
 }
 
 /// One AOV into a .png or .pfm, instead of the image.

@@ -1,7 +1,8 @@
 //! Ray–triangle intersection: Möller–Trumbore and the watertight test of Woop, Benthin
-//! and Wald. Both see both faces, both reject degenerate triangles, and both return the
-//! same barycentrics: `u` weighs vertex 1 and `v` weighs vertex 2, so the hit point is
-//! (1 − u − v)·p₀ + u·p₁ + v·p₂.
+//! and Wald. Both see both faces and both return the same barycentrics: `u` weighs
+//! vertex 1 and `v` weighs vertex 2, so the hit point is (1 − u − v)·p₀ + u·p₁ + v·p₂.
+//! Möller–Trumbore rejects triangles of zero area in `f32`; the watertight test does not
+//! (see [`WatertightRay::intersect`]).
 
 #![allow(
     clippy::neg_cmp_op_on_partial_ord,
@@ -45,8 +46,9 @@ pub struct TriangleHit {
 }
 
 /// Whether the triangle has zero area in `f32` (coincident or collinear vertices) or a
-/// non-finite vertex. The scalar tests call this only on the hit path, where it is cheap;
-/// the 4-lane test decides it once per lane when it packs the triangles.
+/// non-finite vertex. Möller–Trumbore calls this on its hit path (its barycentrics are
+/// meaningless there); the watertight test does not need it (see
+/// [`WatertightRay::intersect`]).
 #[inline]
 #[must_use]
 pub fn is_degenerate(p0: Vec3, p1: Vec3, p2: Vec3) -> bool {
@@ -183,8 +185,12 @@ impl WatertightRay {
     /// origin, shear them so the ray is the +z axis, and evaluate the three 2D edge
     /// functions at the origin; edge functions that come out exactly zero are evaluated
     /// again in `f64`, so a ray through a shared edge is claimed by at least one of the
-    /// two triangles. Hits closer than the error bound of t are rejected as unreliable
-    /// (pbrt-v4, §6.8.7, "Robust triangle intersections").
+    /// two triangles. Hits closer than the error bound of t are rejected as unreliable (pbrt-v4, §6.8.7, "Robust triangle intersections"),
+    /// unless the whole triangle lies in front of the origin (see `in_front`). Unlike
+    /// pbrt-v4, a triangle of zero area in `f32` is not rejected up front, as in Embree's
+    /// robust mode: far from the origin rounding collapses triangles of a closed mesh, and
+    /// the surface stays closed only with their edge functions (Woop et al. 2013, §3:
+    /// watertightness needs every edge evaluated alike by both triangles that share it).
     #[inline(always)]
     #[must_use]
     pub fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, t_max: f32) -> Option<TriangleHit> {
@@ -236,25 +242,57 @@ impl WatertightRay {
         if !(t >= self.t_min && t <= t_max) {
             return None;
         }
-        let delta_t = t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det);
-        if !(t > delta_t) || is_degenerate(p0, p1, p2) {
-            return None;
+        // A triangle of zero area in f32 is not rejected here: around one, its neighbours
+        // meet along edges they do not share with each other, and only its own edge
+        // functions (exact negatives of theirs) keep the surface closed.
+        if !in_front(t, [az, bz, cz]) {
+            let delta_t =
+                t_error_bound([ax, bx, cx], [ay, by, cy], [az, bz, cz], [u, v, w], inv_det, self.sz);
+            if !(t > delta_t) {
+                return None;
+            }
         }
         Some(TriangleHit { t, u: v * inv_det, v: w * inv_det })
     }
 }
 
-/// The bound δt on the rounding error of a watertight hit's t, from the sheared vertex
-/// coordinates, the edge functions and 1/det (pbrt-v4 §6.8.7, "Robust triangle
-/// intersections"): a hit with t ≤ δt may lie behind the origin and is rejected.
+/// Whether a hit is surely in front of the origin without the t error bound: every vertex
+/// is (its sheared z, exact in sign, is positive), so t, a convex combination of the
+/// three z weighted by edge functions of one sign, is too. The bound is needed only for
+/// triangles that reach behind the origin; for a sliver, whose det is only rounding
+/// noise, it is so loose that it would reject every hit, and rays would slip through
+/// where rounding collapsed a triangle of a closed mesh.
 #[inline(always)]
 #[must_use]
-pub(crate) fn t_error_bound(xt: [f32; 3], yt: [f32; 3], zt: [f32; 3], e: [f32; 3], inv_det: f32) -> f32 {
+pub(crate) fn in_front(t: f32, z: [f32; 3]) -> bool {
+    t > 0.0 && z[0] > 0.0 && z[1] > 0.0 && z[2] > 0.0
+}
+
+/// The bound δt on the rounding error of a watertight hit's t, from the sheared vertex
+/// coordinates, the edge functions, 1/det and the shear S_z = 1/d_z (pbrt-v4 §6.8.7,
+/// "Robust triangle intersections"): a hit with t ≤ δt may lie behind the origin and is
+/// rejected.
+///
+/// pbrt-v4 bounds the error of x′ = x − S_x·z by γ₅(|x| + |z|) but takes z after its
+/// scaling by S_z, which is the same only for a unit direction; for a short direction (a
+/// shadow ray spawned toward a nearby point) that made δt exceed every t and grazing hits
+/// were lost. The translated z before scaling, |z′|/|S_z|, is used here.
+#[inline(always)]
+#[must_use]
+pub(crate) fn t_error_bound(
+    xt: [f32; 3],
+    yt: [f32; 3],
+    zt: [f32; 3],
+    e: [f32; 3],
+    inv_det: f32,
+    sz: f32,
+) -> f32 {
     let max_abs = |v: [f32; 3]| v[0].abs().max(v[1].abs()).max(v[2].abs());
     let (max_xt, max_yt, max_zt, max_e) = (max_abs(xt), max_abs(yt), max_abs(zt), max_abs(e));
+    let max_z = max_zt / sz.abs();
     let delta_z = gamma(3) * max_zt;
-    let delta_x = gamma(5) * (max_xt + max_zt);
-    let delta_y = gamma(5) * (max_yt + max_zt);
+    let delta_x = gamma(5) * (max_xt + max_z);
+    let delta_y = gamma(5) * (max_yt + max_z);
     let delta_e = 2.0 * (gamma(2) * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
     3.0 * (gamma(3) * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs()
 }

@@ -3,14 +3,13 @@
 //!
 //! Lane for lane it performs the same `f32` operations in the same order as
 //! [`WatertightRay::intersect`](crate::triangle::WatertightRay::intersect), so it returns
-//! bit-identical hits, the t error bound included; the one rare step that needs more than
-//! 4-lane arithmetic (the `f64` re-evaluation of an edge function that came out exactly
-//! zero) runs per lane in scalar code on the lanes that need it, and degenerate triangles
-//! are found once, when the four are packed.
+//! bit-identical hits, the t error bound and the front test included; the one rare step
+//! that needs more than 4-lane arithmetic (the `f64` re-evaluation of an edge function that
+//! came out exactly zero) runs per lane in scalar code on the lanes that need it.
 
 use crate::float::gamma;
 use crate::ray::Ray;
-use crate::triangle::{TriangleHit, WatertightRay, is_degenerate};
+use crate::triangle::{TriangleHit, WatertightRay};
 use glam::{Vec3, Vec4};
 
 /// Four triangles in structure-of-arrays form: per vertex, the x, y and z of all four.
@@ -21,8 +20,8 @@ pub struct Triangle4 {
     /// `v[k][axis]` holds coordinate `axis` of vertex k of the four triangles.
     v: [[Vec4; 3]; 3],
     count: u32,
-    /// The lanes that can be hit: below `count` and not degenerate (`is_degenerate`,
-    /// decided once here instead of on every hit).
+    /// The lanes that can be hit: those below `count` (degenerate triangles included, as
+    /// in the scalar test).
     live: u32,
 }
 
@@ -41,11 +40,7 @@ impl Triangle4 {
                 *va = Vec4::new(lane(0)[k][axis], lane(1)[k][axis], lane(2)[k][axis], lane(3)[k][axis]);
             }
         }
-        let live = tris
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| !is_degenerate(t[0], t[1], t[2]))
-            .fold(0, |m, (i, _)| m | 1 << i);
+        let live = (1u32 << tris.len()) - 1;
         Self { v, count: tris.len() as u32, live }
     }
 
@@ -138,13 +133,17 @@ impl WatertightRay {
             (max3(ax, bx, cx), max3(ay, by, cy), max3(az, bz, cz), max3(u, v, w));
         let (g2, g3, g5) = (Vec4::splat(gamma(2)), Vec4::splat(gamma(3)), Vec4::splat(gamma(5)));
         let delta_z = g3 * max_zt;
-        let delta_x = g5 * (max_xt + max_zt);
-        let delta_y = g5 * (max_yt + max_zt);
+        let max_z = max_zt / sz.abs();
+        let delta_x = g5 * (max_xt + max_z);
+        let delta_y = g5 * (max_yt + max_z);
         let delta_e = Vec4::splat(2.0) * (g2 * max_xt * max_yt + delta_y * max_xt + delta_x * max_yt);
         let delta_t =
             Vec4::splat(3.0) * (g3 * max_e * max_zt + delta_e * max_zt + delta_z * max_e) * inv_det.abs();
+        // `triangle::in_front`: every vertex ahead of the origin, the bound not needed.
+        let front = t.cmpgt(zero) & az.cmpgt(zero) & bz.cmpgt(zero) & cz.cmpgt(zero);
         mask &=
-            (t.cmpge(Vec4::splat(self.t_min())) & t.cmple(Vec4::splat(t_max)) & t.cmpgt(delta_t)).bitmask();
+            (t.cmpge(Vec4::splat(self.t_min())) & t.cmple(Vec4::splat(t_max)) & (t.cmpgt(delta_t) | front))
+                .bitmask();
         if mask == 0 {
             return (0, hits);
         }

@@ -3,43 +3,15 @@
 #![allow(dead_code)]
 
 use std::collections::HashMap;
+use std::sync::Arc;
+use whitted_accel::{
+    Accel, Bvh, BvhLayout, BvhParams, BvhSplit, Grid, GridParams, Isa, KdParams, KdTree, PrimitiveSet,
+};
 use whitted_geom::Vec3;
 
-/// SplitMix64 (Steele, Lea & Flood 2014): a tiny seeded generator for tests.
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    pub fn f32(&mut self) -> f32 {
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
-    }
-    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.f32()
-    }
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    pub fn vec3(&mut self, lo: f32, hi: f32) -> Vec3 {
-        Vec3::new(self.range(lo, hi), self.range(lo, hi), self.range(lo, hi))
-    }
-    /// A uniform direction on the unit sphere.
-    pub fn direction(&mut self) -> Vec3 {
-        loop {
-            let v = self.vec3(-1.0, 1.0);
-            let l = v.length_squared();
-            if l > 1e-4 && l <= 1.0 {
-                return v / l.sqrt();
-            }
-        }
-    }
-}
+/// The seeded generator of the tests: the audit's SplitMix64.
+#[allow(unused_imports, reason = "each test binary uses its own subset")]
+pub use whitted_accel::audit::SplitMix as Rng;
 
 /// A closed icosphere of unit radius about the origin, subdivided `levels` times: shared
 /// vertices, consistent winding.
@@ -141,4 +113,41 @@ pub fn read_obj(name: &str) -> (Vec<Vec3>, Vec<[u32; 3]>) {
         }
     }
     (v, f)
+}
+
+/// Every structure and layout the tests compare, each validated: the BVH's splits and
+/// layouts, two KD-tree cost settings, a fine and a coarse grid.
+pub fn structures(prims: &Arc<PrimitiveSet>) -> Vec<(String, Box<dyn Accel>)> {
+    let mut out: Vec<(String, Box<dyn Accel>)> = Vec::new();
+    for split in [BvhSplit::Sah, BvhSplit::Middle, BvhSplit::EqualCounts] {
+        let p = BvhParams { split, ..BvhParams::default() };
+        out.push((format!("bvh/{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
+    }
+    let p = BvhParams { leaf_size: 8, bins: 4, ..BvhParams::default() };
+    out.push(("bvh/leaf8-bins4".into(), Box::new(Bvh::new(prims.clone(), &p))));
+    for split in [BvhSplit::Sah, BvhSplit::EqualCounts] {
+        let p = BvhParams { split, layout: BvhLayout::Binary, ..BvhParams::default() };
+        out.push((format!("bvh/binary-{}", split.name()), Box::new(Bvh::new(prims.clone(), &p))));
+    }
+    let p = BvhParams { layout: BvhLayout::Wide4, ..BvhParams::default() };
+    out.push(("bvh/wide4".into(), Box::new(Bvh::new(prims.clone(), &p))));
+    // Every instruction set of the 8-wide walk this CPU runs, forced.
+    for isa in Isa::supported() {
+        let p = BvhParams { layout: BvhLayout::Wide8, isa, ..BvhParams::default() };
+        let bvh = Bvh::new(prims.clone(), &p);
+        assert_eq!(bvh.isa(), isa, "the walk asked for is the one used");
+        out.push((format!("bvh/wide8-{}", isa.name()), Box::new(bvh)));
+        let p = BvhParams { leaf_size: 8, ..p };
+        out.push((format!("bvh/wide8-{}-leaf8", isa.name()), Box::new(Bvh::new(prims.clone(), &p))));
+    }
+    out.push(("kdtree".into(), Box::new(KdTree::new(prims.clone(), &KdParams::default()))));
+    let p = KdParams { t_isect: 5.0, leaf_size: 4, ..KdParams::default() };
+    out.push(("kdtree/isect5-leaf4".into(), Box::new(KdTree::new(prims.clone(), &p))));
+    out.push(("grid".into(), Box::new(Grid::new(prims.clone(), &GridParams::default()))));
+    let p = GridParams { density: 0.25, ..GridParams::default() };
+    out.push(("grid/coarse".into(), Box::new(Grid::new(prims.clone(), &p))));
+    for (name, a) in &out {
+        a.validate().unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+    out
 }
