@@ -183,7 +183,8 @@ impl<'a> Whitted<'a> {
         let diffuse = kd / PI;
         let spec_norm = (mat.exponent + 2.0) / (2.0 * PI);
         let mut l = Vec3::ZERO;
-        for light in self.scene.lights() {
+        for prepared in self.scene.prepared_lights() {
+            let light = prepared.light();
             let n = light.sample_count();
             let mut sum = Vec3::ZERO;
             for i in 0..n {
@@ -192,7 +193,7 @@ impl<'a> Whitted<'a> {
                 } else {
                     Default::default()
                 };
-                let Some(s) = light.sample(si.p, u) else { continue };
+                let Some(s) = prepared.sample(si.p, u) else { continue };
                 let cos = ns.dot(s.wi);
                 // A light below the geometric surface is blocked by the surface itself.
                 if cos <= 0.0 || ng.dot(s.wi) <= 0.0 {

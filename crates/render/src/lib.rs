@@ -45,7 +45,7 @@ pub use camera::{Camera, Projection};
 pub use error::SceneError;
 pub use film::{CropWindow, Film, FilmSettings, Filter, FilterSampler};
 pub use integrator::{CountedQueries, PlainQueries, Queries, RayCounts, Whitted};
-pub use light::Light;
+pub use light::{Light, PreparedLight};
 pub use material::{Dielectric, Material, MaterialId, MirrorFresnel};
 pub use mesh::Mesh;
 pub use scene::{RenderSettings, Scene, SceneBuilder, SurfaceInteraction};

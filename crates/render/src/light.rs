@@ -197,21 +197,80 @@ impl Light {
                 })
             }
             Self::Rect { corner, edge_u, edge_v, radiance, .. } => {
-                // Uniform in area: density 1/A, converted to solid angle by cos θ_l / d².
-                let y = corner + u.x * edge_u + u.y * edge_v;
-                let n_area = edge_u.cross(edge_v);
-                let area = n_area.length();
-                let to = y - p;
-                let d2 = to.length_squared();
-                let wi = to.try_normalize()?;
-                let cos_l = -wi.dot(n_area / area);
-                (cos_l > 0.0).then(|| LightSample {
-                    wi,
-                    target: Some(y),
-                    weight: radiance * (cos_l * area / d2),
-                })
+                let (normal, area) = rect_frame(edge_u, edge_v);
+                sample_rect(corner, edge_u, edge_v, normal, area, radiance, p, u)
             }
             Self::Sphere { sphere, radiance, .. } => sample_sphere_light(&sphere, radiance, p, u),
+        }
+    }
+}
+
+/// A rectangle light's unit normal (the side it emits to) and area.
+fn rect_frame(edge_u: Vec3, edge_v: Vec3) -> (Vec3, f32) {
+    let n_area = edge_u.cross(edge_v);
+    let area = n_area.length();
+    (n_area / area, area)
+}
+
+/// A point of the rectangle, uniform in area: density 1/A, converted to solid angle by
+/// cos θ_l / d² (pbrt-v4 §6.1, area sampling converted to solid angle).
+#[allow(clippy::too_many_arguments, reason = "the rectangle's parts, computed once by the caller")]
+#[inline]
+fn sample_rect(
+    corner: Vec3,
+    edge_u: Vec3,
+    edge_v: Vec3,
+    normal: Vec3,
+    area: f32,
+    radiance: Vec3,
+    p: Vec3,
+    u: Vec2,
+) -> Option<LightSample> {
+    let y = corner + u.x * edge_u + u.y * edge_v;
+    let to = y - p;
+    let d2 = to.length_squared();
+    let wi = to.try_normalize()?;
+    let cos_l = -wi.dot(normal);
+    (cos_l > 0.0).then(|| LightSample { wi, target: Some(y), weight: radiance * (cos_l * area / d2) })
+}
+
+/// A light with what its sampling needs computed once, when the scene is built: for a
+/// rectangle its unit normal and area, a cross product, a square root and a division that
+/// [`Light::sample`] would repeat for every shadow ray (a quarter of a Cornell box render's
+/// time, `perf record`). It samples exactly as the light does.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PreparedLight {
+    light: Light,
+    normal: Vec3,
+    area: f32,
+}
+
+impl PreparedLight {
+    /// `light`, prepared.
+    #[must_use]
+    pub fn new(light: Light) -> Self {
+        let (normal, area) = match light {
+            Light::Rect { edge_u, edge_v, .. } => rect_frame(edge_u, edge_v),
+            _ => (Vec3::ZERO, 0.0),
+        };
+        Self { light, normal, area }
+    }
+
+    /// The light.
+    #[must_use]
+    pub fn light(&self) -> &Light {
+        &self.light
+    }
+
+    /// [`Light::sample`], with the rectangle's frame computed once.
+    #[inline]
+    #[must_use]
+    pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
+        match self.light {
+            Light::Rect { corner, edge_u, edge_v, radiance, .. } => {
+                sample_rect(corner, edge_u, edge_v, self.normal, self.area, radiance, p, u)
+            }
+            ref other => other.sample(p, u),
         }
     }
 }
@@ -246,6 +305,27 @@ fn sample_sphere_light(sphere: &Sphere, radiance: Vec3, p: Vec3, u: Vec2) -> Opt
 mod tests {
     use super::*;
     use crate::sampling::Rng;
+
+    #[test]
+    fn a_prepared_light_samples_as_the_light_does() {
+        let rect = Light::Rect {
+            corner: Vec3::new(-0.24, 1.98, -0.22),
+            edge_u: Vec3::new(0.47, 0.0, 0.0),
+            edge_v: Vec3::new(0.0, 0.0, 0.38),
+            radiance: Vec3::new(17.0, 12.0, 4.0),
+            samples: 16,
+        };
+        let sphere = Light::Sphere { sphere: Sphere::new(Vec3::Y, 0.5), radiance: Vec3::ONE, samples: 4 };
+        let mut rng = Rng::new(3, 5);
+        for light in [rect, sphere] {
+            let prepared = PreparedLight::new(light.clone());
+            for _ in 0..1000 {
+                let p = Vec3::new(rng.next_f32() - 0.5, rng.next_f32() * 0.5, rng.next_f32() - 0.5);
+                let u = rng.next_vec2();
+                assert_eq!(prepared.sample(p, u), light.sample(p, u));
+            }
+        }
+    }
 
     #[test]
     fn point_light_falls_off_with_the_square_of_distance() {

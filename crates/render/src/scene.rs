@@ -4,7 +4,7 @@
 use crate::camera::{Camera, Projection};
 use crate::error::SceneError;
 use crate::film::FilmSettings;
-use crate::light::Light;
+use crate::light::{Light, PreparedLight};
 use crate::material::{Material, MaterialId};
 use crate::mesh::Mesh;
 use glam::{Vec2, Vec3};
@@ -88,6 +88,7 @@ pub struct Scene {
     /// Integrator settings.
     pub settings: RenderSettings,
     lights: Vec<Light>,
+    prepared_lights: Vec<PreparedLight>,
     materials: Vec<Material>,
     meshes: Vec<Mesh>,
     mesh_first_triangle: Vec<u32>,
@@ -118,6 +119,12 @@ impl Scene {
     #[must_use]
     pub fn lights(&self) -> &[Light] {
         &self.lights
+    }
+
+    /// The lights prepared for sampling (see [`PreparedLight`]), in the same order.
+    #[must_use]
+    pub fn prepared_lights(&self) -> &[PreparedLight] {
+        &self.prepared_lights
     }
 
     /// The materials, indexed by [`MaterialId`].
@@ -372,6 +379,7 @@ impl SceneBuilder {
             camera: self.camera,
             film: self.film,
             settings: self.settings,
+            prepared_lights: self.lights.iter().cloned().map(PreparedLight::new).collect(),
             lights: self.lights,
             materials: self.materials,
             meshes: self.meshes,
