@@ -236,8 +236,9 @@ fn sample_rect(
 
 /// A light with what its sampling needs computed once, when the scene is built: for a
 /// rectangle its unit normal and area, a cross product, a square root and a division that
-/// [`Light::sample`] would repeat for every shadow ray (a quarter of a Cornell box render's
-/// time, `perf record`). It samples exactly as the light does.
+/// [`Light::sample`] would repeat for every shadow ray (−2 % of the time of the pbrt
+/// Cornell box at 512², 16 spp and its 16 light samples, three alternating runs). It
+/// samples exactly as the light does.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PreparedLight {
     light: Light,
