@@ -157,7 +157,7 @@ pub enum Isa {
     Auto,
     /// Plain Rust, on any CPU.
     Portable,
-    /// AVX2 (x86-64).
+    /// AVX2 and POPCNT (x86-64).
     Avx2,
     /// AVX-512 F and VL (x86-64): AVX2's walk with the hit children compressed by
     /// `vpcompressd` instead of a table.
@@ -185,10 +185,10 @@ impl Isa {
         match self {
             Self::Auto | Self::Portable => true,
             #[cfg(target_arch = "x86_64")]
-            Self::Avx2 => is_x86_feature_detected!("avx2"),
+            Self::Avx2 => is_x86_feature_detected!("avx2") && is_x86_feature_detected!("popcnt"),
             #[cfg(target_arch = "x86_64")]
             Self::Avx512 => {
-                is_x86_feature_detected!("avx2")
+                Self::Avx2.available()
                     && is_x86_feature_detected!("avx512f")
                     && is_x86_feature_detected!("avx512vl")
             }

@@ -190,8 +190,7 @@ impl Kernel {
     /// this CPU lacks the instructions.
     pub(super) fn new(isa: Isa) -> Self {
         let isa = isa.resolve();
-        let runs = isa.available() && (isa == Isa::Portable || std::is_x86_feature_detected!("popcnt"));
-        Self(if runs { isa } else { Isa::Portable })
+        Self(if isa.available() { isa } else { Isa::Portable })
     }
 
     /// The instruction set in use.
