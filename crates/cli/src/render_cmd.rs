@@ -52,7 +52,7 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     let (film, stats) = if several {
         // The image and every AOV in one pass, into one EXR.
         let start = Instant::now();
-        let (layers, rays) = pool.install(|| {
+        let (mut layers, rays) = pool.install(|| {
             render_aovs(scene, accel.as_ref(), &job.aovs, true, &options, &|done| bar.set_position(done))
         })?;
         let stats = RenderStats {
@@ -61,7 +61,7 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             pixels,
             non_finite_samples: layers.non_finite_samples,
         };
-        let film = Film::from_pixels(layers.window, layers.image.clone().unwrap_or_default())
+        let film = Film::from_pixels(layers.window, layers.image.take().unwrap_or_default())
             .context("the render returned the wrong number of pixels")?;
         bar.finish_and_clear();
         whitted_formats::aov_exr::write_exr_layers(

@@ -56,17 +56,25 @@ fn split_cost(prims: &[BuildPrim], mid: usize, node_area: f32, p: &BvhParams) ->
 
 /// The best binned SAH split over every axis on which the centroids spread (Wald 2007
 /// bins one axis; Embree bins all three, which finds better splits for the same bins),
-/// as (mapping, split).
+/// as (mapping, split). `longest` is the mapping along the centroids' longest axis, which
+/// the caller has already made.
 fn best_binned(
     prims: &[BuildPrim],
     centroid_bounds: &Aabb,
+    longest: BinMapping,
     area: f32,
     p: &BvhParams,
 ) -> Option<(BinMapping, f32, usize)> {
     let costs = SahCosts { t_trav: p.t_trav, t_isect: p.t_isect, block: p.block as u32 };
-    let axes: &[usize] = if p.all_axes { &[0, 1, 2] } else { &[centroid_bounds.largest_axis()] };
-    axes.iter()
-        .filter_map(|&axis| BinMapping::on_axis(centroid_bounds, p.bins, axis))
+    (0..3)
+        .filter(|&axis| p.all_axes || axis == longest.axis)
+        .filter_map(|axis| {
+            if axis == longest.axis {
+                Some(longest)
+            } else {
+                BinMapping::on_axis(centroid_bounds, p.bins, axis)
+            }
+        })
         .filter_map(|m| {
             bin_prims(prims, &m).best_split(m.bins, area, &costs).map(|b| (m, b.cost, b.last_left_bin))
         })
@@ -123,7 +131,7 @@ fn choose_split(prims: &mut [BuildPrim], b: &Bounds, p: &BvhParams) -> Option<Sp
     };
     let (axis, mid, cost, (left, right)) = match p.split {
         BvhSplit::Sah => {
-            let (m, cost, last_left) = best_binned(prims, &b.centroids, area, p)?;
+            let (m, cost, last_left) = best_binned(prims, &b.centroids, mapping, area, p)?;
             let mid = partition(prims, |q| m.bin(q.centroid) <= last_left);
             (m.axis, mid, cost, measured(prims, mid))
         }
