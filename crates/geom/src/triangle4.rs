@@ -80,14 +80,24 @@ impl WatertightRay {
         let zero = Vec4::ZERO;
         let lanes = tris.live;
         let any_zero = (u.cmpeq(zero) | v.cmpeq(zero) | w.cmpeq(zero)).bitmask() & lanes;
-        if any_zero != 0 {
+        // The lanes whose edge functions do not have both signs, and whose sum (the
+        // determinant) is not zero.
+        let inside = if any_zero != 0 {
             (u, v, w) = self.edges_f64(tris, any_zero, (u, v, w));
-        }
-        let neg = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
-        let pos = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+            let neg = u.cmplt(zero) | v.cmplt(zero) | w.cmplt(zero);
+            let pos = u.cmpgt(zero) | v.cmpgt(zero) | w.cmpgt(zero);
+            !(neg & pos).bitmask() & (u + v + w).cmpne(zero).bitmask()
+        } else {
+            // No edge function is zero: a lane is inside when the three share a sign bit,
+            // and then their sum is not zero (same-signed terms neither cancel nor
+            // underflow). A NaN lane's sign bit means nothing, but its sum is NaN, which
+            // the finiteness test below rejects, as the comparisons above would have.
+            let (su, sv, sw) = (u.is_negative_bitmask(), v.is_negative_bitmask(), w.is_negative_bitmask());
+            !((su ^ sv) | (su ^ sw))
+        };
         let det = u + v + w;
         let finite = det.abs().cmplt(Vec4::INFINITY);
-        let mut mask = !(neg & pos).bitmask() & (det.cmpne(zero) & finite).bitmask() & lanes;
+        let mut mask = inside & finite.bitmask() & lanes;
         let none = Hits4 { t: zero, u: zero, v: zero };
         if mask == 0 {
             return (0, none);
