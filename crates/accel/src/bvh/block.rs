@@ -187,8 +187,21 @@ impl LeafPrims for SourcePrims<'_> {
     }
 }
 
+/// Block `i` of a leaf's run, read without a bounds check: the walks ask only for the
+/// blocks of a leaf reference the collapse wrote, from its first to the one marked last
+/// (`Bvh::check` verifies both), so `i` is inside `blocks`.
+#[inline(always)]
+#[allow(unsafe_code, reason = "an unchecked read of a block inside its leaf's run; see SAFETY")]
+fn block(blocks: &[Block], i: usize) -> &Block {
+    debug_assert!(i < blocks.len());
+    // SAFETY: `i` is a block of a leaf's run (see above), all of which lie in `blocks`.
+    unsafe { blocks.get_unchecked(i) }
+}
+
 /// What a walk does at a leaf: the leaf visitor shared by every wide walk. `leaf` tests
 /// the blocks from `first` to the end of their leaf and returns true to stop the walk.
+/// `t_max` may fall only in a closest-hit (ordered) walk's visitor: the unordered walks
+/// read it once per ray.
 pub(crate) trait Leaves<C: Counter> {
     fn leaf(&mut self, blocks: &[Block], first: usize, q: &LeafRay, c: &mut C) -> bool;
     fn t_max(&self) -> f32;
@@ -206,7 +219,7 @@ impl<C: Counter> Leaves<C> for Closest {
         let mut i = first;
         let (best, t_max) = (&mut self.best, &mut self.t_max);
         loop {
-            let b = &blocks[i];
+            let b = block(blocks, i);
             b.hits(q, *t_max, c, |h| {
                 if closer(&h, best) {
                     *t_max = h.t;
@@ -240,7 +253,7 @@ impl<C: Counter> Leaves<C> for Any {
         // AVX2 walk called an SSE2 leaf test for every block.
         let mut i = first;
         loop {
-            let b = &blocks[i];
+            let b = block(blocks, i);
             if b.hits(q, self.t_max, c, |_| true) {
                 self.found = true;
                 return true;

@@ -104,10 +104,19 @@ macro_rules! walk8 {
             let mut dist = [MaybeUninit::<f32>::uninit(); STACK];
             let mut sp = 0usize;
             let mut current = 0u32;
+            // The visitor's t_max, as a scalar and in all lanes, read again only after a
+            // leaf of the closest-hit walk (which alone lowers it): read through `v` at
+            // every node, it was a load and a broadcast there.
+            let mut t_max = v.t_max();
+            let mut t_max8 = _mm256_set1_ps(t_max);
             loop {
                 if current & LEAF != 0 {
                     if v.leaf(blocks, (current & !LEAF) as usize, q, c) {
                         return;
+                    }
+                    if ORDERED {
+                        t_max = v.t_max();
+                        t_max8 = _mm256_set1_ps(t_max);
                     }
                 } else {
                     c.node();
@@ -133,7 +142,7 @@ macro_rules! walk8 {
                         slab(far[0], 0, &inv_far),
                         _mm256_min_ps(
                             slab(far[1], 1, &inv_far),
-                            _mm256_min_ps(slab(far[2], 2, &inv_far), _mm256_set1_ps(v.t_max())),
+                            _mm256_min_ps(slab(far[2], 2, &inv_far), t_max8),
                         ),
                     );
                     let hit = _mm256_cmp_ps::<_CMP_LE_OQ>(t_near, t_far);
@@ -216,7 +225,7 @@ macro_rules! walk8 {
                             if ORDERED { dist.get_unchecked(sp).assume_init() } else { 0.0 },
                         )
                     };
-                    if !ORDERED || t <= v.t_max() {
+                    if !ORDERED || t <= t_max {
                         current = r;
                         break;
                     }
