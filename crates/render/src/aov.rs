@@ -185,7 +185,7 @@ pub fn render_aovs(
                         si.material
                     };
                     let mat = scene.material(material);
-                    let n = if mat.bump.is_some() { scene.shading_normal(mat, &hit, &si) } else { si.ns };
+                    let n = if mat.bump.is_some() { scene.shading_normal(mat, hit, si) } else { si.ns };
                     out.normal = if n.dot(r.dir) > 0.0 { -n } else { n };
                 }
             }

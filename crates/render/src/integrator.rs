@@ -121,10 +121,23 @@ impl<'a> Whitted<'a> {
 
     fn trace<Q: Queries>(&self, ray: &Ray, depth: u32, throughput: Vec3, path: &mut Path<'_, Q>) -> Vec3 {
         let settings = &self.scene.settings;
-        let Some((hit, si, ray)) = self.closest_surface(ray, path) else {
-            return self.scene.background(ray.dir);
-        };
-        let ray = &ray;
+        // The hit and its surface data as plain locals on the path without cut-outs (as an
+        // `Option` of a tuple they were copied through the stack, written field by field
+        // and read back 16 bytes at a time: a store-forwarding stall that perf put at 3–4 %
+        // of a Cornell box render's time on that one load).
+        let (hit, si, past_holes);
+        if self.scene.has_cutouts() {
+            let Some((h, s, r)) = self.closest_past_holes(ray, path) else {
+                return self.scene.background(ray.dir);
+            };
+            (hit, si, past_holes) = (h, s, r);
+        } else {
+            let Some(h) = path.q.closest_hit(self.accel, ray) else {
+                return self.scene.background(ray.dir);
+            };
+            (hit, si, past_holes) = (h, self.scene.interaction(ray, &h), *ray);
+        }
+        let ray = &past_holes;
         // A mix is one of its materials at each point (without mixes, `si`'s own).
         // The arguments by value: `&si` here cost 54 instructions per Cornell box camera
         // sample in this untaken branch (callgrind), by value 4.
@@ -138,7 +151,7 @@ impl<'a> Whitted<'a> {
         // The front face is the side the geometric normal points to.
         let front = d.dot(si.ng) < 0.0;
         // A bump map tilts the shading normal; a roughness texture sets the exponent here.
-        let ns = if mat.bump.is_some() { self.scene.shading_normal(mat, &hit, &si) } else { si.ns };
+        let ns = if mat.bump.is_some() { self.scene.shading_normal(mat, hit, si) } else { si.ns };
         let exponent = mat.roughness.as_ref().map_or(mat.exponent, |r| r.exponent(si.uv, si.p));
         // Both normals turned toward the viewer.
         let (ng, ns) = if front { (si.ng, ns) } else { (-si.ng, -ns) };
@@ -172,18 +185,14 @@ impl<'a> Whitted<'a> {
 
     /// The closest hit of `ray` that is not in a cut-out's hole, its surface data and the
     /// ray that found it: past a hole, the ray goes on from the hole (at most
-    /// `MAX_HOLES` times; then it is lost, as if it hit nothing). Without cut-outs in the
-    /// scene, the closest hit.
-    #[inline(always)]
-    fn closest_surface<Q: Queries>(
+    /// `MAX_HOLES` times; then it is lost, as if it hit nothing). Only for scenes with
+    /// cut-outs (out of line: the others never call it).
+    #[inline(never)]
+    fn closest_past_holes<Q: Queries>(
         &self,
         ray: &Ray,
         path: &mut Path<'_, Q>,
     ) -> Option<(Hit, SurfaceInteraction, Ray)> {
-        if !self.scene.has_cutouts() {
-            let hit = path.q.closest_hit(self.accel, ray)?;
-            return Some((hit, self.scene.interaction(ray, &hit), *ray));
-        }
         let mut ray = *ray;
         for _ in 0..=MAX_HOLES {
             let hit = path.q.closest_hit(self.accel, &ray)?;

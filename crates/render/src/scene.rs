@@ -289,10 +289,12 @@ impl Scene {
     #[inline(always)]
     pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         let nt = self.prims.triangle_count() as u32;
-        if let Some((k, local)) = self.instance_of(hit.prim) {
-            self.instances.interaction(ray, hit, k, local)
-        } else if hit.prim < nt {
+        // The world's triangles first (their ids come before every sphere's and instance's,
+        // so `instance_of` is `None` for them).
+        if hit.prim < nt {
             self.world.interaction(ray, hit)
+        } else if let Some((k, local)) = self.instance_of(hit.prim) {
+            self.instances.interaction(ray, hit, k, local)
         } else {
             let index = hit.prim - nt;
             let sphere = self.prims.sphere(index);
@@ -329,16 +331,18 @@ impl Scene {
     }
 
     /// The shading normal at `si` (the hit `hit`) under material `mat`: `si.ns` bumped by
-    /// the material's bump map, if it has one.
+    /// the material's bump map, if it has one. The hit and its surface data by value: a
+    /// reference to the caller's would make the caller keep them in memory on every path,
+    /// this cold one or not (the integrator's hit data went through the stack for it).
     #[must_use]
     #[cold]
     #[inline(never)]
-    pub(crate) fn shading_normal(&self, mat: &Material, hit: &Hit, si: &SurfaceInteraction) -> Vec3 {
+    pub(crate) fn shading_normal(&self, mat: &Material, hit: Hit, si: SurfaceInteraction) -> Vec3 {
         match &mat.bump {
             None => si.ns,
             Some(displacement) => {
-                let [dpdu, dpdv] = self.derivatives(hit, si);
-                crate::bump::bumped_normal(displacement, si, dpdu, dpdv)
+                let [dpdu, dpdv] = self.derivatives(&hit, &si);
+                crate::bump::bumped_normal(displacement, &si, dpdu, dpdv)
             }
         }
     }
@@ -782,7 +786,7 @@ mod tests {
             let r = Ray::new(Vec3::new(x, 0.7, 5.0), Vec3::NEG_Z);
             let hit = accel.closest_hit(&r).unwrap();
             let si = s.interaction(&r, &hit);
-            let n = s.shading_normal(s.material(si.material), &hit, &si);
+            let n = s.shading_normal(s.material(si.material), hit, si);
             // The height field's normal, from its derivative dz/dx = A·(3·2π/4)·cos(2π·3x/4).
             let w = 3.0 * std::f32::consts::TAU / 4.0;
             let slope = a * w * (w * x).cos();
@@ -794,7 +798,7 @@ mod tests {
         let r = Ray::new(Vec3::new(0.5, 0.5, 5.0), Vec3::NEG_Z);
         let hit = BruteForce::new(t.primitives().clone()).closest_hit(&r).unwrap();
         let si = t.interaction(&r, &hit);
-        assert_eq!(t.shading_normal(t.material(si.material), &hit, &si), si.ns);
+        assert_eq!(t.shading_normal(t.material(si.material), hit, si), si.ns);
     }
 
     #[test]
