@@ -147,15 +147,17 @@ impl<'a> Whitted<'a> {
             si.material
         };
         let mat = self.scene.material(material);
-        let d = ray.dir.normalize();
-        // The front face is the side the geometric normal points to.
-        let front = d.dot(si.ng) < 0.0;
+        // The front face is the side the geometric normal points to: the sign of
+        // dir·n_g, which normalising the direction changes only by rounding at grazing
+        // incidence. The unit direction is made only where shading needs it (highlights,
+        // mirrors, refraction), not for every diffuse hit (a square root and a division).
+        let front = ray.dir.dot(si.ng) < 0.0;
         // A bump map tilts the shading normal; a roughness texture sets the exponent here.
         let ns = if mat.bump.is_some() { self.scene.shading_normal(mat, hit, si) } else { si.ns };
         let exponent = mat.roughness.as_ref().map_or(mat.exponent, |r| r.exponent(si.uv, si.p));
         // Both normals turned toward the viewer.
         let (ng, ns) = if front { (si.ng, ns) } else { (-si.ng, -ns) };
-        let sp = ShadingPoint { si, mat, d, front, ng, ns, exponent };
+        let sp = ShadingPoint { si, mat, dir: ray.dir, front, ng, ns, exponent };
 
         let mut l = Vec3::ZERO;
         if front || mat.emission_two_sided {
@@ -243,9 +245,14 @@ impl<'a> Whitted<'a> {
     #[inline(always)]
     fn direct_light<Q: Queries>(&self, sp: &ShadingPoint<'_>, lobes: &Lobes, path: &mut Path<'_, Q>) -> Vec3 {
         let ShadingPoint { si, ng, ns, exponent, .. } = *sp;
-        let wo = -sp.d;
         let diffuse = lobes.kd / PI;
-        let spec_norm = (exponent + 2.0) / (2.0 * PI);
+        // The highlight's ω_o and normalisation only for a lobe that has one (a square
+        // root and two divisions per diffuse hit otherwise).
+        let (wo, spec_norm) = if lobes.ks != Vec3::ZERO {
+            (-sp.dir.normalize(), (exponent + 2.0) / (2.0 * PI))
+        } else {
+            (Vec3::ZERO, 0.0)
+        };
         let mut l = Vec3::ZERO;
         // Every shadow ray leaves the same point: its offset origin is computed once.
         let origin = SpawnPoint::new(si.p, ng);
@@ -299,7 +306,8 @@ impl<'a> Whitted<'a> {
         throughput: Vec3,
         path: &mut Path<'_, Q>,
     ) -> Vec3 {
-        let ShadingPoint { si, mat, d, front, ng, ns, .. } = *sp;
+        let ShadingPoint { si, mat, dir, front, ng, ns, .. } = *sp;
+        let d = dir.normalize();
         let min_throughput = self.scene.settings.min_throughput;
         let worth = |k: Vec3| (throughput * k).max_element() >= min_throughput && k.max_element() > 0.0;
         let cos_i = ns.dot(-d).clamp(0.0, 1.0);
@@ -350,14 +358,15 @@ struct Path<'p, Q> {
     q: &'p mut Q,
 }
 
-/// A shading point: the hit's surface data and material, the unit ray direction, whether
+/// A shading point: the hit's surface data and material, the ray's direction (as the ray
+/// has it: not necessarily unit), whether
 /// the ray meets the front face, both normals turned toward the viewer (the shading
 /// normal bumped where the material has a bump map), and the highlight's exponent there.
 #[derive(Clone, Copy)]
 struct ShadingPoint<'s> {
     si: SurfaceInteraction,
     mat: &'s Material,
-    d: Vec3,
+    dir: Vec3,
     front: bool,
     ng: Vec3,
     ns: Vec3,

@@ -128,6 +128,11 @@ pub struct Strata {
     /// `cols` and `rows` as floats, converted once.
     cols_f: f32,
     rows_f: f32,
+    /// (1/cols, 1/rows) when both are powers of two: then a product with them is the
+    /// quotient to the bit (the reciprocal is exact, so both round the same exact value),
+    /// and a multiplication is a fraction of a division's latency, which the camera ray
+    /// and the light sample wait on (4 and 16 samples per pixel are 2 × 2 and 4 × 4).
+    exact_reciprocal: Option<Vec2>,
 }
 
 impl Strata {
@@ -137,7 +142,9 @@ impl Strata {
         let n = n.max(1);
         let cols = (n as f32).sqrt().ceil() as u32;
         let rows = n.div_ceil(cols);
-        Self { cols, rows, cols_f: cols as f32, rows_f: rows as f32 }
+        let exact_reciprocal = (cols.is_power_of_two() && rows.is_power_of_two())
+            .then(|| Vec2::new(1.0 / cols as f32, 1.0 / rows as f32));
+        Self { cols, rows, cols_f: cols as f32, rows_f: rows as f32, exact_reciprocal }
     }
 
     /// [`stratified`]`(i, n, jitter)`.
@@ -153,11 +160,12 @@ impl Strata {
     #[inline]
     #[must_use]
     pub fn cell_at(&self, stratum: Stratum, jitter: Vec2) -> Vec2 {
-        Vec2::new(
-            (stratum.col as f32 + jitter.x) / self.cols_f,
-            (stratum.row as f32 + jitter.y) / self.rows_f,
-        )
-        .min(Vec2::splat(1.0 - f32::EPSILON / 2.0))
+        let at = Vec2::new(stratum.col as f32 + jitter.x, stratum.row as f32 + jitter.y);
+        let cell = match self.exact_reciprocal {
+            Some(r) => at * r,
+            None => at / Vec2::new(self.cols_f, self.rows_f),
+        };
+        cell.min(Vec2::splat(1.0 - f32::EPSILON / 2.0))
     }
 
     /// The strata of samples 0, 1, 2, … in order, row by row, stepped without the
@@ -319,6 +327,26 @@ mod tests {
                 })
                 .collect();
             assert_eq!(cells.len(), n as usize);
+        }
+    }
+
+    #[test]
+    fn a_cell_is_the_quotient_by_the_grid_to_the_bit() {
+        let mut r = Rng::new(11, 5);
+        let edges = [0.0, f32::MIN_POSITIVE, 0.5, 1.0 - f32::EPSILON, 1.0 - f32::EPSILON / 2.0];
+        for n in [1u32, 2, 3, 4, 5, 9, 16, 17, 32, 64, 256, 1000] {
+            let strata = Strata::new(n);
+            let (cols, rows) = (strata.cols as f32, strata.rows as f32);
+            for i in 0..n {
+                for k in 0..40 {
+                    let jitter = if k < 25 { Vec2::new(edges[k % 5], edges[k / 5]) } else { r.next_vec2() };
+                    let (col, row) = ((i % strata.cols) as f32, (i / strata.cols).min(strata.rows - 1) as f32);
+                    let want = Vec2::new((col + jitter.x) / cols, (row + jitter.y) / rows)
+                        .min(Vec2::splat(1.0 - f32::EPSILON / 2.0));
+                    let got = strata.cell(i, jitter);
+                    assert_eq!((got.x.to_bits(), got.y.to_bits()), (want.x.to_bits(), want.y.to_bits()), "n {n}, i {i}");
+                }
+            }
         }
     }
 

@@ -29,12 +29,19 @@ pub struct SurfaceInteraction {
     pub prim: u32,
 }
 
+/// Up to this many meshes, the mesh of a triangle is found by counting rather than by
+/// binary search ([`MeshSet::mesh_of`]).
+const FEW_MESHES: usize = 16;
+
 /// Meshes whose triangles are the first ids of a primitive set, in order.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct MeshSet {
     pub(crate) meshes: Vec<Mesh>,
     /// The id of each mesh's first triangle.
     pub(crate) first_triangle: Vec<u32>,
+    /// With at most [`FEW_MESHES`] meshes, `first_triangle` padded with `u32::MAX` (which
+    /// no triangle id reaches: ids count triangles, and there are fewer than 2³² − 1).
+    few_first: Option<[u32; FEW_MESHES]>,
 }
 
 impl MeshSet {
@@ -47,14 +54,39 @@ impl MeshSet {
         for mesh in &meshes {
             first_triangle.push(prims.add_mesh(&mesh.positions, &mesh.indices)?.start);
         }
-        Ok(Self { meshes, first_triangle })
+        Ok(Self::with_first_triangles(meshes, first_triangle))
+    }
+
+    /// The set of `meshes` whose first triangles have the ids `first_triangle`.
+    fn with_first_triangles(meshes: Vec<Mesh>, first_triangle: Vec<u32>) -> Self {
+        let few_first = (first_triangle.len() <= FEW_MESHES).then(|| {
+            let mut few = [u32::MAX; FEW_MESHES];
+            few[..first_triangle.len()].copy_from_slice(&first_triangle);
+            few
+        });
+        Self { meshes, first_triangle, few_first }
+    }
+
+    /// The index of the mesh holding triangle `prim` (one of these meshes' triangles): the
+    /// last mesh whose first triangle is at or before it. For a few meshes, the count of
+    /// first triangles at or before it, over a fixed array: independent comparisons that
+    /// the compiler makes a few SIMD ones, where the binary search was a chain of dependent
+    /// steps that the hit's point and the shadow rays waited on (about 5 % of the Cornell
+    /// box render's time, perf, for its 8 meshes). The same index: `first_triangle` is
+    /// sorted, so the count is the partition point.
+    #[inline(always)]
+    fn mesh_of(&self, prim: u32) -> usize {
+        match &self.few_first {
+            Some(few) => few.iter().map(|&first| usize::from(first <= prim)).sum::<usize>() - 1,
+            None => self.first_triangle.partition_point(|&first| first <= prim) - 1,
+        }
     }
 
     /// The surface data for `hit` of `ray` on triangle `hit.prim` of the primitive set
     /// these meshes were added to ([`MeshSet::new`]), which must be one of their triangles.
     #[inline(always)]
     pub(crate) fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
-        let mesh_index = self.first_triangle.partition_point(|&first| first <= hit.prim) - 1;
+        let mesh_index = self.mesh_of(hit.prim);
         let mesh = &self.meshes[mesh_index];
         let local = (hit.prim - self.first_triangle[mesh_index]) as usize;
         let [i0, i1, i2] = mesh.indices[local].map(|i| i as usize);
@@ -96,7 +128,7 @@ impl MeshSet {
     /// (u, v), so vertex 0, 1, 2 at (0, 0), (1, 0), (0, 1)); `ng` is the hit's geometric
     /// normal, for degenerate uv (see `bump::triangle_derivatives`).
     pub(crate) fn derivatives(&self, prim: u32, ng: Vec3) -> [Vec3; 2] {
-        let mesh_index = self.first_triangle.partition_point(|&first| first <= prim) - 1;
+        let mesh_index = self.mesh_of(prim);
         let mesh = &self.meshes[mesh_index];
         let local = (prim - self.first_triangle[mesh_index]) as usize;
         let [i0, i1, i2] = mesh.indices[local].map(|i| i as usize);
@@ -107,5 +139,34 @@ impl MeshSet {
             [i0, i1, i2].map(|i| mesh.uvs[i])
         };
         crate::bump::triangle_derivatives(p, uv, ng)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_mesh_of_a_triangle_is_the_binary_searchs_for_few_and_many_meshes() {
+        // Meshes of 0 to 4 triangles (empty ones repeat a first id), 1 to 40 of them.
+        let mut state = 12345u32;
+        for count in 1..=40 {
+            let mut firsts = Vec::new();
+            let mut next = 0u32;
+            for _ in 0..count {
+                firsts.push(next);
+                state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                next += (state >> 28) % 5;
+            }
+            // The last mesh holds at least one triangle, so every id below `next` is one.
+            next += 1;
+            // No meshes: `mesh_of` reads only the ids.
+            let set = MeshSet::with_first_triangles(Vec::new(), firsts.clone());
+            assert_eq!(set.few_first.is_some(), count <= FEW_MESHES);
+            for prim in 0..next {
+                let want = firsts.partition_point(|&first| first <= prim) - 1;
+                assert_eq!(set.mesh_of(prim), want, "{count} meshes, triangle {prim}");
+            }
+        }
     }
 }
