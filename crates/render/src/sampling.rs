@@ -340,11 +340,16 @@ mod tests {
             for i in 0..n {
                 for k in 0..40 {
                     let jitter = if k < 25 { Vec2::new(edges[k % 5], edges[k / 5]) } else { r.next_vec2() };
-                    let (col, row) = ((i % strata.cols) as f32, (i / strata.cols).min(strata.rows - 1) as f32);
+                    let (col, row) =
+                        ((i % strata.cols) as f32, (i / strata.cols).min(strata.rows - 1) as f32);
                     let want = Vec2::new((col + jitter.x) / cols, (row + jitter.y) / rows)
                         .min(Vec2::splat(1.0 - f32::EPSILON / 2.0));
                     let got = strata.cell(i, jitter);
-                    assert_eq!((got.x.to_bits(), got.y.to_bits()), (want.x.to_bits(), want.y.to_bits()), "n {n}, i {i}");
+                    assert_eq!(
+                        (got.x.to_bits(), got.y.to_bits()),
+                        (want.x.to_bits(), want.y.to_bits()),
+                        "n {n}, i {i}"
+                    );
                 }
             }
         }

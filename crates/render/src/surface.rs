@@ -42,6 +42,18 @@ pub(crate) struct MeshSet {
     /// With at most [`FEW_MESHES`] meshes, `first_triangle` padded with `u32::MAX` (which
     /// no triangle id reaches: ids count triangles, and there are fewer than 2³² − 1).
     few_first: Option<[u32; FEW_MESHES]>,
+    /// Each triangle's unit geometric normal, (p₁ − p₀) × (p₂ − p₀) normalised, in id order
+    /// from the first mesh's first triangle; zero for a triangle that rounding collapsed.
+    /// Made once with the set: per hit, its square root and division were the longest
+    /// wait before the shadow rays' offset origin (perf: the most sampled instruction of
+    /// the Cornell box render), for 12 bytes per triangle.
+    geometric_normals: Vec<Vec3>,
+}
+
+/// The unit geometric normal of triangle (p₀, p₁, p₂), or zero if rounding collapsed it.
+#[inline(always)]
+fn geometric_normal([p0, p1, p2]: [Vec3; 3]) -> Vec3 {
+    (p1 - p0).cross(p2 - p0).try_normalize().unwrap_or(Vec3::ZERO)
 }
 
 impl MeshSet {
@@ -57,14 +69,22 @@ impl MeshSet {
         Ok(Self::with_first_triangles(meshes, first_triangle))
     }
 
-    /// The set of `meshes` whose first triangles have the ids `first_triangle`.
+    /// The set of `meshes` whose first triangles have the consecutive ids `first_triangle`
+    /// (each mesh's triangles follow the previous mesh's, as `PrimitiveSet::add_mesh` numbers
+    /// them).
     fn with_first_triangles(meshes: Vec<Mesh>, first_triangle: Vec<u32>) -> Self {
         let few_first = (first_triangle.len() <= FEW_MESHES).then(|| {
             let mut few = [u32::MAX; FEW_MESHES];
             few[..first_triangle.len()].copy_from_slice(&first_triangle);
             few
         });
-        Self { meshes, first_triangle, few_first }
+        let geometric_normals = meshes
+            .iter()
+            .flat_map(|mesh| {
+                mesh.indices.iter().map(|t| geometric_normal(t.map(|i| mesh.positions[i as usize])))
+            })
+            .collect();
+        Self { meshes, first_triangle, few_first, geometric_normals }
     }
 
     /// The index of the mesh holding triangle `prim` (one of these meshes' triangles): the
@@ -96,9 +116,12 @@ impl MeshSet {
         let (u, v) = (hit.u, hit.v);
         let w = 1.0 - u - v;
         let p = barycentric_point(p0, p1, p2, u, v);
+        let mut ng = self.geometric_normals[(hit.prim - self.first_triangle[0]) as usize];
         // A triangle that rounding collapsed has no normal; the watertight test still
         // reports its hits (they close the surface), so face the ray.
-        let mut ng = (p1 - p0).cross(p2 - p0).try_normalize().unwrap_or_else(|| -ray.dir.normalize_or_zero());
+        if ng == Vec3::ZERO {
+            ng = -ray.dir.normalize_or_zero();
+        }
         let ns = if mesh.normals.is_empty() {
             ng
         } else {
@@ -145,6 +168,41 @@ impl MeshSet {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn hits_carry_each_triangles_own_unit_normal_and_a_collapsed_one_faces_the_ray() {
+        let mesh = |positions: Vec<Vec3>, indices: Vec<[u32; 3]>| Mesh {
+            positions,
+            indices,
+            materials: vec![MaterialId(0)],
+            ..Mesh::default()
+        };
+        let mut prims = PrimitiveSet::new(whitted_geom::TriangleTest::Watertight);
+        let tilted = vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(3.0, 0.5, 0.1), Vec3::new(0.2, 2.0, 1.5)];
+        let a = mesh(tilted.clone(), vec![[0, 1, 2], [0, 2, 1]]);
+        // A second mesh: a proper triangle and one whose vertices are on a line.
+        let line = vec![Vec3::ZERO, Vec3::X, Vec3::new(2.0, 0.0, 0.0), Vec3::Y];
+        let b = mesh(line.clone(), vec![[0, 1, 2], [0, 1, 3]]);
+        // A triangle outside the set first, so that the set's ids do not start at 0.
+        prims.add_mesh(&tilted, &[[0, 1, 2]]).unwrap();
+        let set = MeshSet::new(vec![a, b], &mut prims).unwrap();
+        let ray = Ray::new(Vec3::new(0.5, 0.5, 5.0), Vec3::new(0.3, 0.0, -2.0));
+        let expect = [
+            (tilted[1] - tilted[0]).cross(tilted[2] - tilted[0]).normalize(),
+            (tilted[2] - tilted[0]).cross(tilted[1] - tilted[0]).normalize(),
+            -ray.dir.normalize(), // the collapsed triangle faces the ray
+            Vec3::Z,
+        ];
+        for (prim, want) in (1u32..).zip(expect) {
+            let hit = Hit { t: 1.0, u: 0.25, v: 0.25, prim };
+            let si = set.interaction(&ray, &hit);
+            assert_eq!(
+                si.ng.to_array().map(f32::to_bits),
+                want.to_array().map(f32::to_bits),
+                "triangle {prim}"
+            );
+        }
+    }
 
     #[test]
     fn the_mesh_of_a_triangle_is_the_binary_searchs_for_few_and_many_meshes() {
