@@ -8,7 +8,7 @@ use crate::metal_rough::Lobes;
 use crate::optics::{fresnel_dielectric, reflect, refract};
 use crate::sampling::Rng;
 use crate::scene::{Scene, SurfaceInteraction};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use std::f32::consts::PI;
 use std::ops::AddAssign;
 use whitted_accel::{Accel, Hit, TraversalCounters};
@@ -245,7 +245,7 @@ impl<'a> Whitted<'a> {
     #[inline(always)]
     fn direct_light<Q: Queries>(&self, sp: &ShadingPoint<'_>, lobes: &Lobes, path: &mut Path<'_, Q>) -> Vec3 {
         let ShadingPoint { si, ng, ns, exponent, .. } = *sp;
-        let diffuse = lobes.kd / PI;
+        let diffuse = div_lanes(lobes.kd, PI);
         // The highlight's ω_o and normalisation only for a lobe that has one (a square
         // root and two divisions per diffuse hit otherwise).
         let (wo, spec_norm) = if lobes.ks != Vec3::ZERO {
@@ -290,7 +290,7 @@ impl<'a> Whitted<'a> {
             }
             // One sample (every delta light, and area lights at `--light-samples 1`): the
             // mean is the sample itself, without a division on the path's critical chain.
-            l += if n == 1 { sum } else { sum / n as f32 };
+            l += if n == 1 { sum } else { div_lanes(sum, n as f32) };
         }
         l
     }
@@ -350,6 +350,14 @@ impl<'a> Whitted<'a> {
     }
 }
 
+/// `v / s` as one 4-lane division: each lane is the IEEE quotient that `Vec3`'s division
+/// gives, which is three scalar divisions (a shading point's k_d/π and a light's mean of
+/// several samples; the divider is the scalar path's bottleneck).
+#[inline(always)]
+fn div_lanes(v: Vec3, s: f32) -> Vec3 {
+    Vec3::from(Vec3A::from(v) / Vec3A::splat(s))
+}
+
 /// What one camera path carries down the recursion: its random stream, its ray counts and
 /// the way it asks ray queries.
 struct Path<'p, Q> {
@@ -371,4 +379,27 @@ struct ShadingPoint<'s> {
     ng: Vec3,
     ns: Vec3,
     exponent: f32,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_four_lane_quotient_is_the_scalar_quotient_to_the_bit() {
+        let mut rng = Rng::new(3, 9);
+        let specials = [0.0, -0.0, 1.0, PI, 16.0, 3.0, f32::MIN_POSITIVE, 1e-42, 3e38, f32::INFINITY];
+        for i in 0..20_000 {
+            let mut r = || f32::from_bits(rng.next_u32());
+            let v = Vec3::new(r(), r(), r());
+            let s = if i < specials.len() { specials[i] } else { r() };
+            let (got, want) = (div_lanes(v, s), v / s);
+            for (g, w) in got.to_array().into_iter().zip(want.to_array()) {
+                assert!(
+                    g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan()),
+                    "{v} / {s}: {got} for {want}"
+                );
+            }
+        }
+    }
 }
