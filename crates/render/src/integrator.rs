@@ -8,7 +8,7 @@ use crate::metal_rough::Lobes;
 use crate::optics::{fresnel_dielectric, reflect, refract};
 use crate::sampling::Rng;
 use crate::scene::{Scene, SurfaceInteraction};
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use std::f32::consts::PI;
 use std::ops::AddAssign;
 use whitted_accel::{Accel, Hit, TraversalCounters};
@@ -121,10 +121,23 @@ impl<'a> Whitted<'a> {
 
     fn trace<Q: Queries>(&self, ray: &Ray, depth: u32, throughput: Vec3, path: &mut Path<'_, Q>) -> Vec3 {
         let settings = &self.scene.settings;
-        let Some((hit, si, ray)) = self.closest_surface(ray, path) else {
-            return self.scene.background(ray.dir);
-        };
-        let ray = &ray;
+        // The hit and its surface data as plain locals on the path without cut-outs (as an
+        // `Option` of a tuple they were copied through the stack, written field by field
+        // and read back 16 bytes at a time: a store-forwarding stall that perf put at 3–4 %
+        // of a Cornell box render's time on that one load).
+        let (hit, si, past_holes);
+        if self.scene.has_cutouts() {
+            let Some((h, s, r)) = self.closest_past_holes(ray, path) else {
+                return self.scene.background(ray.dir);
+            };
+            (hit, si, past_holes) = (h, s, r);
+        } else {
+            let Some(h) = path.q.closest_hit(self.accel, ray) else {
+                return self.scene.background(ray.dir);
+            };
+            (hit, si, past_holes) = (h, self.scene.interaction(ray, &h), *ray);
+        }
+        let ray = &past_holes;
         // A mix is one of its materials at each point (without mixes, `si`'s own).
         // The arguments by value: `&si` here cost 54 instructions per Cornell box camera
         // sample in this untaken branch (callgrind), by value 4.
@@ -134,15 +147,17 @@ impl<'a> Whitted<'a> {
             si.material
         };
         let mat = self.scene.material(material);
-        let d = ray.dir.normalize();
-        // The front face is the side the geometric normal points to.
-        let front = d.dot(si.ng) < 0.0;
+        // The front face is the side the geometric normal points to: the sign of
+        // dir·n_g, which normalising the direction changes only by rounding at grazing
+        // incidence. The unit direction is made only where shading needs it (highlights,
+        // mirrors, refraction), not for every diffuse hit (a square root and a division).
+        let front = ray.dir.dot(si.ng) < 0.0;
         // A bump map tilts the shading normal; a roughness texture sets the exponent here.
-        let ns = if mat.bump.is_some() { self.scene.shading_normal(mat, &hit, &si) } else { si.ns };
+        let ns = if mat.bump.is_some() { self.scene.shading_normal(mat, hit, si) } else { si.ns };
         let exponent = mat.roughness.as_ref().map_or(mat.exponent, |r| r.exponent(si.uv, si.p));
         // Both normals turned toward the viewer.
         let (ng, ns) = if front { (si.ng, ns) } else { (-si.ng, -ns) };
-        let sp = ShadingPoint { si, mat, d, front, ng, ns, exponent };
+        let sp = ShadingPoint { si, mat, dir: ray.dir, front, ng, ns, exponent };
 
         let mut l = Vec3::ZERO;
         if front || mat.emission_two_sided {
@@ -172,18 +187,14 @@ impl<'a> Whitted<'a> {
 
     /// The closest hit of `ray` that is not in a cut-out's hole, its surface data and the
     /// ray that found it: past a hole, the ray goes on from the hole (at most
-    /// `MAX_HOLES` times; then it is lost, as if it hit nothing). Without cut-outs in the
-    /// scene, the closest hit.
-    #[inline(always)]
-    fn closest_surface<Q: Queries>(
+    /// `MAX_HOLES` times; then it is lost, as if it hit nothing). Only for scenes with
+    /// cut-outs (out of line: the others never call it).
+    #[inline(never)]
+    fn closest_past_holes<Q: Queries>(
         &self,
         ray: &Ray,
         path: &mut Path<'_, Q>,
     ) -> Option<(Hit, SurfaceInteraction, Ray)> {
-        if !self.scene.has_cutouts() {
-            let hit = path.q.closest_hit(self.accel, ray)?;
-            return Some((hit, self.scene.interaction(ray, &hit), *ray));
-        }
         let mut ray = *ray;
         for _ in 0..=MAX_HOLES {
             let hit = path.q.closest_hit(self.accel, &ray)?;
@@ -234,9 +245,14 @@ impl<'a> Whitted<'a> {
     #[inline(always)]
     fn direct_light<Q: Queries>(&self, sp: &ShadingPoint<'_>, lobes: &Lobes, path: &mut Path<'_, Q>) -> Vec3 {
         let ShadingPoint { si, ng, ns, exponent, .. } = *sp;
-        let wo = -sp.d;
-        let diffuse = lobes.kd / PI;
-        let spec_norm = (exponent + 2.0) / (2.0 * PI);
+        let diffuse = div_lanes(lobes.kd, PI);
+        // The highlight's ω_o and normalisation only for a lobe that has one (a square
+        // root and two divisions per diffuse hit otherwise).
+        let (wo, spec_norm) = if lobes.ks != Vec3::ZERO {
+            (-sp.dir.normalize(), (exponent + 2.0) / (2.0 * PI))
+        } else {
+            (Vec3::ZERO, 0.0)
+        };
         let mut l = Vec3::ZERO;
         // Every shadow ray leaves the same point: its offset origin is computed once.
         let origin = SpawnPoint::new(si.p, ng);
@@ -274,7 +290,7 @@ impl<'a> Whitted<'a> {
             }
             // One sample (every delta light, and area lights at `--light-samples 1`): the
             // mean is the sample itself, without a division on the path's critical chain.
-            l += if n == 1 { sum } else { sum / n as f32 };
+            l += if n == 1 { sum } else { div_lanes(sum, n as f32) };
         }
         l
     }
@@ -290,7 +306,8 @@ impl<'a> Whitted<'a> {
         throughput: Vec3,
         path: &mut Path<'_, Q>,
     ) -> Vec3 {
-        let ShadingPoint { si, mat, d, front, ng, ns, .. } = *sp;
+        let ShadingPoint { si, mat, dir, front, ng, ns, .. } = *sp;
+        let d = dir.normalize();
         let min_throughput = self.scene.settings.min_throughput;
         let worth = |k: Vec3| (throughput * k).max_element() >= min_throughput && k.max_element() > 0.0;
         let cos_i = ns.dot(-d).clamp(0.0, 1.0);
@@ -333,6 +350,14 @@ impl<'a> Whitted<'a> {
     }
 }
 
+/// `v / s` as one 4-lane division: each lane is the IEEE quotient that `Vec3`'s division
+/// gives, which is three scalar divisions (a shading point's k_d/π and a light's mean of
+/// several samples; the divider is the scalar path's bottleneck).
+#[inline(always)]
+fn div_lanes(v: Vec3, s: f32) -> Vec3 {
+    Vec3::from(Vec3A::from(v) / Vec3A::splat(s))
+}
+
 /// What one camera path carries down the recursion: its random stream, its ray counts and
 /// the way it asks ray queries.
 struct Path<'p, Q> {
@@ -341,16 +366,40 @@ struct Path<'p, Q> {
     q: &'p mut Q,
 }
 
-/// A shading point: the hit's surface data and material, the unit ray direction, whether
+/// A shading point: the hit's surface data and material, the ray's direction (as the ray
+/// has it: not necessarily unit), whether
 /// the ray meets the front face, both normals turned toward the viewer (the shading
 /// normal bumped where the material has a bump map), and the highlight's exponent there.
 #[derive(Clone, Copy)]
 struct ShadingPoint<'s> {
     si: SurfaceInteraction,
     mat: &'s Material,
-    d: Vec3,
+    dir: Vec3,
     front: bool,
     ng: Vec3,
     ns: Vec3,
     exponent: f32,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_four_lane_quotient_is_the_scalar_quotient_to_the_bit() {
+        let mut rng = Rng::new(3, 9);
+        let specials = [0.0, -0.0, 1.0, PI, 16.0, 3.0, f32::MIN_POSITIVE, 1e-42, 3e38, f32::INFINITY];
+        for i in 0..20_000 {
+            let mut r = || f32::from_bits(rng.next_u32());
+            let v = Vec3::new(r(), r(), r());
+            let s = if i < specials.len() { specials[i] } else { r() };
+            let (got, want) = (div_lanes(v, s), v / s);
+            for (g, w) in got.to_array().into_iter().zip(want.to_array()) {
+                assert!(
+                    g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan()),
+                    "{v} / {s}: {got} for {want}"
+                );
+            }
+        }
+    }
 }

@@ -29,12 +29,31 @@ pub struct SurfaceInteraction {
     pub prim: u32,
 }
 
+/// Up to this many meshes, the mesh of a triangle is found by counting rather than by
+/// binary search ([`MeshSet::mesh_of`]).
+const FEW_MESHES: usize = 16;
+
 /// Meshes whose triangles are the first ids of a primitive set, in order.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct MeshSet {
     pub(crate) meshes: Vec<Mesh>,
     /// The id of each mesh's first triangle.
     pub(crate) first_triangle: Vec<u32>,
+    /// With at most [`FEW_MESHES`] meshes, `first_triangle` padded with `u32::MAX` (which
+    /// no triangle id reaches: ids count triangles, and there are fewer than 2³² − 1).
+    few_first: Option<[u32; FEW_MESHES]>,
+    /// Each triangle's unit geometric normal, (p₁ − p₀) × (p₂ − p₀) normalised, in id order
+    /// from the first mesh's first triangle; zero for a triangle that rounding collapsed.
+    /// Made once with the set: per hit, its square root and division were the longest
+    /// wait before the shadow rays' offset origin (perf: the most sampled instruction of
+    /// the Cornell box render), for 12 bytes per triangle.
+    geometric_normals: Vec<Vec3>,
+}
+
+/// The unit geometric normal of triangle (p₀, p₁, p₂), or zero if rounding collapsed it.
+#[inline(always)]
+fn geometric_normal([p0, p1, p2]: [Vec3; 3]) -> Vec3 {
+    (p1 - p0).cross(p2 - p0).try_normalize().unwrap_or(Vec3::ZERO)
 }
 
 impl MeshSet {
@@ -47,14 +66,47 @@ impl MeshSet {
         for mesh in &meshes {
             first_triangle.push(prims.add_mesh(&mesh.positions, &mesh.indices)?.start);
         }
-        Ok(Self { meshes, first_triangle })
+        Ok(Self::with_first_triangles(meshes, first_triangle))
+    }
+
+    /// The set of `meshes` whose first triangles have the consecutive ids `first_triangle`
+    /// (each mesh's triangles follow the previous mesh's, as `PrimitiveSet::add_mesh` numbers
+    /// them).
+    fn with_first_triangles(meshes: Vec<Mesh>, first_triangle: Vec<u32>) -> Self {
+        let few_first = (first_triangle.len() <= FEW_MESHES).then(|| {
+            let mut few = [u32::MAX; FEW_MESHES];
+            few[..first_triangle.len()].copy_from_slice(&first_triangle);
+            few
+        });
+        let geometric_normals = meshes
+            .iter()
+            .flat_map(|mesh| {
+                mesh.indices.iter().map(|t| geometric_normal(t.map(|i| mesh.positions[i as usize])))
+            })
+            .collect();
+        Self { meshes, first_triangle, few_first, geometric_normals }
+    }
+
+    /// The index of the mesh holding triangle `prim` (one of these meshes' triangles): the
+    /// last mesh whose first triangle is at or before it. For a few meshes, the count of
+    /// first triangles at or before it, over a fixed array: independent comparisons that
+    /// the compiler makes a few SIMD ones, where the binary search was a chain of dependent
+    /// steps that the hit's point and the shadow rays waited on (about 5 % of the Cornell
+    /// box render's time, perf, for its 8 meshes). The same index: `first_triangle` is
+    /// sorted, so the count is the partition point.
+    #[inline(always)]
+    fn mesh_of(&self, prim: u32) -> usize {
+        match &self.few_first {
+            Some(few) => few.iter().map(|&first| usize::from(first <= prim)).sum::<usize>() - 1,
+            None => self.first_triangle.partition_point(|&first| first <= prim) - 1,
+        }
     }
 
     /// The surface data for `hit` of `ray` on triangle `hit.prim` of the primitive set
     /// these meshes were added to ([`MeshSet::new`]), which must be one of their triangles.
     #[inline(always)]
     pub(crate) fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
-        let mesh_index = self.first_triangle.partition_point(|&first| first <= hit.prim) - 1;
+        let mesh_index = self.mesh_of(hit.prim);
         let mesh = &self.meshes[mesh_index];
         let local = (hit.prim - self.first_triangle[mesh_index]) as usize;
         let [i0, i1, i2] = mesh.indices[local].map(|i| i as usize);
@@ -64,9 +116,12 @@ impl MeshSet {
         let (u, v) = (hit.u, hit.v);
         let w = 1.0 - u - v;
         let p = barycentric_point(p0, p1, p2, u, v);
+        let mut ng = self.geometric_normals[(hit.prim - self.first_triangle[0]) as usize];
         // A triangle that rounding collapsed has no normal; the watertight test still
         // reports its hits (they close the surface), so face the ray.
-        let mut ng = (p1 - p0).cross(p2 - p0).try_normalize().unwrap_or_else(|| -ray.dir.normalize_or_zero());
+        if ng == Vec3::ZERO {
+            ng = -ray.dir.normalize_or_zero();
+        }
         let ns = if mesh.normals.is_empty() {
             ng
         } else {
@@ -96,7 +151,7 @@ impl MeshSet {
     /// (u, v), so vertex 0, 1, 2 at (0, 0), (1, 0), (0, 1)); `ng` is the hit's geometric
     /// normal, for degenerate uv (see `bump::triangle_derivatives`).
     pub(crate) fn derivatives(&self, prim: u32, ng: Vec3) -> [Vec3; 2] {
-        let mesh_index = self.first_triangle.partition_point(|&first| first <= prim) - 1;
+        let mesh_index = self.mesh_of(prim);
         let mesh = &self.meshes[mesh_index];
         let local = (prim - self.first_triangle[mesh_index]) as usize;
         let [i0, i1, i2] = mesh.indices[local].map(|i| i as usize);
@@ -107,5 +162,69 @@ impl MeshSet {
             [i0, i1, i2].map(|i| mesh.uvs[i])
         };
         crate::bump::triangle_derivatives(p, uv, ng)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hits_carry_each_triangles_own_unit_normal_and_a_collapsed_one_faces_the_ray() {
+        let mesh = |positions: Vec<Vec3>, indices: Vec<[u32; 3]>| Mesh {
+            positions,
+            indices,
+            materials: vec![MaterialId(0)],
+            ..Mesh::default()
+        };
+        let mut prims = PrimitiveSet::new(whitted_geom::TriangleTest::Watertight);
+        let tilted = vec![Vec3::new(0.0, 0.0, 0.0), Vec3::new(3.0, 0.5, 0.1), Vec3::new(0.2, 2.0, 1.5)];
+        let a = mesh(tilted.clone(), vec![[0, 1, 2], [0, 2, 1]]);
+        // A second mesh: a proper triangle and one whose vertices are on a line.
+        let line = vec![Vec3::ZERO, Vec3::X, Vec3::new(2.0, 0.0, 0.0), Vec3::Y];
+        let b = mesh(line.clone(), vec![[0, 1, 2], [0, 1, 3]]);
+        // A triangle outside the set first, so that the set's ids do not start at 0.
+        prims.add_mesh(&tilted, &[[0, 1, 2]]).unwrap();
+        let set = MeshSet::new(vec![a, b], &mut prims).unwrap();
+        let ray = Ray::new(Vec3::new(0.5, 0.5, 5.0), Vec3::new(0.3, 0.0, -2.0));
+        let expect = [
+            (tilted[1] - tilted[0]).cross(tilted[2] - tilted[0]).normalize(),
+            (tilted[2] - tilted[0]).cross(tilted[1] - tilted[0]).normalize(),
+            -ray.dir.normalize(), // the collapsed triangle faces the ray
+            Vec3::Z,
+        ];
+        for (prim, want) in (1u32..).zip(expect) {
+            let hit = Hit { t: 1.0, u: 0.25, v: 0.25, prim };
+            let si = set.interaction(&ray, &hit);
+            assert_eq!(
+                si.ng.to_array().map(f32::to_bits),
+                want.to_array().map(f32::to_bits),
+                "triangle {prim}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_mesh_of_a_triangle_is_the_binary_searchs_for_few_and_many_meshes() {
+        // Meshes of 0 to 4 triangles (empty ones repeat a first id), 1 to 40 of them.
+        let mut state = 12345u32;
+        for count in 1..=40 {
+            let mut firsts = Vec::new();
+            let mut next = 0u32;
+            for _ in 0..count {
+                firsts.push(next);
+                state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                next += (state >> 28) % 5;
+            }
+            // The last mesh holds at least one triangle, so every id below `next` is one.
+            next += 1;
+            // No meshes: `mesh_of` reads only the ids.
+            let set = MeshSet::with_first_triangles(Vec::new(), firsts.clone());
+            assert_eq!(set.few_first.is_some(), count <= FEW_MESHES);
+            for prim in 0..next {
+                let want = firsts.partition_point(|&first| first <= prim) - 1;
+                assert_eq!(set.mesh_of(prim), want, "{count} meshes, triangle {prim}");
+            }
+        }
     }
 }
