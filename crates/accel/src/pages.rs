@@ -1,5 +1,8 @@
 //! Large arrays in transparent huge pages, for the arrays a walk reads at random: the
-//! nodes and leaf blocks of a big structure.
+//! nodes and leaf blocks of a big structure; and for the big arrays a build writes once,
+//! whose first touch is a page fault per 4 KiB page (on the development VM, writing one
+//! byte per page of a fresh 64 MiB mapping took 58–65 ms in 4 KiB pages and 7.7 ms in
+//! huge pages, against 5–6 ms for a `memset` of the same memory once it is mapped).
 //!
 //! A walk through a structure larger than the caches touches a different page at almost
 //! every node. The dragon's 8-wide BVH spans 67 MB: 16,000 pages of 4 KiB, far more than

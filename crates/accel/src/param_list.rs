@@ -106,7 +106,7 @@ pub const PARAMS: &[ParamInfo] = &[
     p(
         "bvh.huge_pages",
         "true or false",
-        "write the 8-wide layout's nodes and leaf blocks into transparent huge pages (Linux)",
+        "write the build's references and binary nodes, and the 8-wide layout's nodes and leaf blocks, into transparent huge pages (Linux)",
     ),
     p(
         "bvh.layout",

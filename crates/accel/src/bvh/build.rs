@@ -302,7 +302,7 @@ fn build_node(
         let (l, (nodes, r)) = rayon::join(
             || build_node(left, start, depth + 1, lb, ctx, out, info),
             || {
-                let mut nodes = Vec::with_capacity(2 * right.len() / p.leaf_size.max(1) + 1);
+                let mut nodes = Vec::with_capacity(node_bound(right.len()));
                 let r =
                     build_node(right, right_start, depth + 1, rb, ctx, &mut nodes, &mut BinInfo::default());
                 (nodes, r)
@@ -327,7 +327,7 @@ pub fn build(prims: &mut [BuildPrim], params: &BvhParams) -> (Vec<BvhNode>, usiz
         return (Vec::new(), 0);
     }
     let bounds = bounds_of(prims);
-    let mut nodes = Vec::with_capacity(2 * prims.len() / params.leaf_size.max(1) + 1);
+    let mut nodes = crate::pages::with_capacity(node_bound(prims.len()), params.huge_pages);
     let threads = rayon::current_num_threads();
     // Enough subtrees for every thread to keep busy (16 per thread), and no more: the
     // second half of every parallel split is written to a vector of its own and copied
@@ -338,6 +338,16 @@ pub fn build(prims: &mut [BuildPrim], params: &BvhParams) -> (Vec<BvhNode>, usiz
     let ctx = Ctx { params, parallel_from, avx2: uses_avx2(params.isa) };
     let depth = build_node(prims, 0, 0, bounds, &ctx, &mut nodes, &mut BinInfo::default());
     (nodes, depth)
+}
+
+/// The most nodes a binary tree over `n` ≥ 1 primitives can have, 2n − 1, as the
+/// capacity of the vectors the nodes are written to. Only the pages written are ever
+/// touched, so the bound costs address space, not memory; the estimate it replaces,
+/// 2n / leaf size, was short (the dragon has 517,787 nodes for 871,414 primitives, where
+/// it reserved 435,708), and the vector grew by copying its 14 MB into a new 28 MB one,
+/// every page of which was faulted in again.
+fn node_bound(n: usize) -> usize {
+    (2 * n).saturating_sub(1).max(1)
 }
 
 /// What every node of one build shares: the settings and the subtree size from which the
