@@ -183,8 +183,35 @@ impl LeafPrims for SourcePrims<'_> {
         self.refs.len()
     }
     fn push_leaf(&self, start: usize, count: usize, out: &mut Vec<Block>) -> usize {
-        push_leaf_from(self.refs[start..start + count].iter().map(|r| PackedPrim::new(self.set, r.id())), out)
+        let refs = &self.refs[start..start + count];
+        let triangles = self.set.triangle_count();
+        if refs.iter().all(|r| (r.id() as usize) < triangles) {
+            return push_triangles(refs, self.set, out);
+        }
+        push_leaf_from(refs.iter().map(|r| PackedPrim::new(self.set, r.id())), out)
     }
+}
+
+/// [`push_leaf`] for a leaf of triangles only, read straight from the set: the blocks
+/// `push_leaf_from` makes of them (four at a time, in order, the last marked; tested),
+/// without a `PackedPrim` per triangle and the match on its kind.
+fn push_triangles(refs: &[BuildPrim], set: &PrimitiveSet, out: &mut Vec<Block>) -> usize {
+    let first = out.len();
+    for four in refs.chunks(4) {
+        let mut tris = [[Vec3::ZERO; 3]; 4];
+        let mut ids = [u32::MAX; 4];
+        for (k, r) in four.iter().enumerate() {
+            (tris[k], ids[k]) = (set.triangle(r.id()), r.id());
+        }
+        let tris = Triangle4::new(&tris[..four.len()]);
+        out.push(Block { prims: Prims::Triangles { tris, ids, last: false } });
+    }
+    if out.len() > first
+        && let Some(b) = out.last_mut()
+    {
+        b.mark_last();
+    }
+    out.len() - first
 }
 
 /// What a walk does at a leaf: the leaf visitor shared by every wide walk. `leaf` tests
@@ -299,5 +326,24 @@ mod tests {
             n
         };
         assert_eq!((count(0), count(1)), (1, 3));
+    }
+
+    #[test]
+    fn a_triangle_leaf_read_from_the_set_is_packed_as_from_packed_primitives() {
+        let mut set = PrimitiveSet::new(TriangleTest::Watertight);
+        let positions: Vec<Vec3> =
+            (0..30).map(|i| Vec3::new(i as f32, (i * i % 7) as f32, -0.5 * i as f32)).collect();
+        let indices: Vec<[u32; 3]> = (0..10).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect();
+        set.add_mesh(&positions, &indices).unwrap();
+        // The leaf order is not the id order.
+        let refs: Vec<BuildPrim> =
+            [7u32, 2, 9, 0, 4, 1, 8, 3, 6].iter().map(|&id| BuildPrim::new(&set.bounds(id), id)).collect();
+        for count in 1..=refs.len() {
+            let (mut fast, mut slow) = (vec![], vec![]);
+            let n = push_triangles(&refs[..count], &set, &mut fast);
+            let m = push_leaf_from(refs[..count].iter().map(|r| PackedPrim::new(&set, r.id())), &mut slow);
+            assert_eq!((n, m), (count.div_ceil(4), count.div_ceil(4)));
+            assert!(fast == slow, "{count} triangles");
+        }
     }
 }

@@ -500,28 +500,40 @@ enum WideChild {
 /// Statistics of the binary tree: the SAH cost as the expected node visits plus
 /// primitive tests of a random ray (the same measure for every structure),
 /// Σ_nodes S(n)/S(root) + Σ_leaves S(l)/S(root)·N_l.
+///
+/// In parallel over fixed runs of nodes whose sums are added in order, so the figures are
+/// the same on any number of threads; on one thread this pass ran after the parallel
+/// build (45 M instructions for the dragon's 517,787 nodes, with a vector of the leaves).
 fn tree_stats(nodes: &[BvhNode], _params: &BvhParams, depth: usize) -> AccelStats {
-    let leaves: Vec<&BvhNode> = nodes.iter().filter(|n| n.is_leaf()).collect();
-    let refs: usize = leaves.iter().map(|n| n.count() as usize).sum();
+    /// Nodes per run: enough for a task's work to outweigh its scheduling.
+    const RUN: usize = 1 << 14;
     let root_area = nodes.first().map_or(0.0, |n| f64::from(n.bounds.surface_area()));
-    let sah_cost = if root_area > 0.0 {
-        nodes
-            .iter()
-            .map(|n| {
-                let p = f64::from(n.bounds.surface_area()) / root_area;
-                if n.is_leaf() { p * (1.0 + f64::from(n.count())) } else { p }
+    let inv_root = if root_area > 0.0 { 1.0 / root_area } else { 0.0 };
+    // Per run: the area sum, leaves, primitive references and the largest leaf.
+    let runs: Vec<(f64, usize, usize, usize)> = nodes
+        .par_chunks(RUN)
+        .map(|run| {
+            run.iter().fold((0.0, 0, 0, 0), |(sum, leaves, refs, largest), n| {
+                let p = f64::from(n.bounds.surface_area()) * inv_root;
+                if n.is_leaf() {
+                    let count = n.count() as usize;
+                    (sum + p * (1.0 + count as f64), leaves + 1, refs + count, largest.max(count))
+                } else {
+                    (sum + p, leaves, refs, largest)
+                }
             })
-            .sum()
-    } else {
-        refs as f64
-    };
+        })
+        .collect();
+    let (sum, leaves, refs, largest) = runs
+        .into_iter()
+        .fold((0.0, 0, 0, 0), |(s, l, r, m), (s2, l2, r2, m2)| (s + s2, l + l2, r + r2, m.max(m2)));
     AccelStats {
         nodes: nodes.len(),
-        leaves: leaves.len(),
+        leaves,
         depth,
         primitive_references: refs,
-        max_leaf_primitives: leaves.iter().map(|n| n.count() as usize).max().unwrap_or(0),
-        sah_cost,
+        max_leaf_primitives: largest,
+        sah_cost: if root_area > 0.0 { sum } else { refs as f64 },
         ..AccelStats::default()
     }
 }
