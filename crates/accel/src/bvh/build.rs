@@ -302,7 +302,8 @@ fn build_node(
         let (l, (nodes, r)) = rayon::join(
             || build_node(left, start, depth + 1, lb, ctx, out, info),
             || {
-                let mut nodes = Vec::with_capacity(node_bound(right.len()));
+                // Marked for huge pages as the main vector is (see `build`).
+                let mut nodes = crate::pages::with_capacity(node_bound(right.len()), p.huge_pages);
                 let r =
                     build_node(right, right_start, depth + 1, rb, ctx, &mut nodes, &mut BinInfo::default());
                 (nodes, r)
