@@ -143,8 +143,9 @@ pub struct BvhParams {
     /// loops (`Portable` builds with the portable loops; any other with the AVX2 loops
     /// where the CPU has AVX2: the same tree either way).
     pub isa: Isa,
-    /// Write the 8-wide layout's nodes and blocks into memory marked for transparent huge
-    /// pages, where the system has them (see `pages.rs`).
+    /// Write the build's references and binary nodes, and the 8-wide layout's nodes and
+    /// blocks, into memory marked for transparent huge pages, where the system has them
+    /// (see `pages.rs`).
     pub huge_pages: bool,
 }
 
@@ -229,11 +230,13 @@ impl Bvh {
     #[must_use]
     pub fn new(prims: Arc<PrimitiveSet>, params: &BvhParams) -> Self {
         let start = Instant::now();
-        let mut build_prims = references(&prims);
-        let (nodes, depth) = build::build(&mut build_prims, params);
+        let mut build_prims = references(&prims, params.huge_pages);
+        let (mut nodes, depth) = build::build(&mut build_prims, params);
         // The binary layout walks packed primitives in leaf order; the wide layouts pack
         // theirs into blocks as they collapse the tree (`SourcePrims`).
         let packed: Vec<PackedPrim> = if params.layout == BvhLayout::Binary {
+            // Built into room for the most nodes there could be; kept, it keeps only its own.
+            nodes.shrink_to_fit();
             build_prims.par_iter().map(|p| PackedPrim::new(&prims, p.id())).collect()
         } else {
             Vec::new()
@@ -497,28 +500,40 @@ enum WideChild {
 /// Statistics of the binary tree: the SAH cost as the expected node visits plus
 /// primitive tests of a random ray (the same measure for every structure),
 /// Σ_nodes S(n)/S(root) + Σ_leaves S(l)/S(root)·N_l.
+///
+/// In parallel over fixed runs of nodes whose sums are added in order, so the figures are
+/// the same on any number of threads; on one thread this pass ran after the parallel
+/// build (45 M instructions for the dragon's 517,787 nodes, with a vector of the leaves).
 fn tree_stats(nodes: &[BvhNode], _params: &BvhParams, depth: usize) -> AccelStats {
-    let leaves: Vec<&BvhNode> = nodes.iter().filter(|n| n.is_leaf()).collect();
-    let refs: usize = leaves.iter().map(|n| n.count() as usize).sum();
+    /// Nodes per run: enough for a task's work to outweigh its scheduling.
+    const RUN: usize = 1 << 14;
     let root_area = nodes.first().map_or(0.0, |n| f64::from(n.bounds.surface_area()));
-    let sah_cost = if root_area > 0.0 {
-        nodes
-            .iter()
-            .map(|n| {
-                let p = f64::from(n.bounds.surface_area()) / root_area;
-                if n.is_leaf() { p * (1.0 + f64::from(n.count())) } else { p }
+    let inv_root = if root_area > 0.0 { 1.0 / root_area } else { 0.0 };
+    // Per run: the area sum, leaves, primitive references and the largest leaf.
+    let runs: Vec<(f64, usize, usize, usize)> = nodes
+        .par_chunks(RUN)
+        .map(|run| {
+            run.iter().fold((0.0, 0, 0, 0), |(sum, leaves, refs, largest), n| {
+                let p = f64::from(n.bounds.surface_area()) * inv_root;
+                if n.is_leaf() {
+                    let count = n.count() as usize;
+                    (sum + p * (1.0 + count as f64), leaves + 1, refs + count, largest.max(count))
+                } else {
+                    (sum + p, leaves, refs, largest)
+                }
             })
-            .sum()
-    } else {
-        refs as f64
-    };
+        })
+        .collect();
+    let (sum, leaves, refs, largest) = runs
+        .into_iter()
+        .fold((0.0, 0, 0, 0), |(s, l, r, m), (s2, l2, r2, m2)| (s + s2, l + l2, r + r2, m.max(m2)));
     AccelStats {
         nodes: nodes.len(),
-        leaves: leaves.len(),
+        leaves,
         depth,
         primitive_references: refs,
-        max_leaf_primitives: leaves.iter().map(|n| n.count() as usize).max().unwrap_or(0),
-        sah_cost,
+        max_leaf_primitives: largest,
+        sah_cost: if root_area > 0.0 { sum } else { refs as f64 },
         ..AccelStats::default()
     }
 }
@@ -546,11 +561,15 @@ impl crate::structure::Structure for Bvh {
 /// one array, each thread writing its part in place, the primitives that are not finite
 /// marked and taken out after (when there are any): collected as a filtered stream, the
 /// parts were gathered and copied into a third array, and this step took a fifth of the
-/// dragon's one-thread build, mostly faulting in and copying memory.
-fn references(prims: &PrimitiveSet) -> Vec<BuildPrim> {
+/// dragon's one-thread build, mostly faulting in and copying memory. With `huge`, the
+/// array (28 MB for the dragon) is marked for huge pages before it is written
+/// (`pages.rs`); with the binary nodes marked too, the dragon's `whitted info` takes
+/// 21,222 page faults instead of 31,392.
+fn references(prims: &PrimitiveSet, huge: bool) -> Vec<BuildPrim> {
     // Triangles come first among the ids (`PrimitiveSet::primitive`).
     let triangles = prims.triangle_count();
-    let mut refs: Vec<BuildPrim> = (0..prims.len() as u32)
+    let mut refs = crate::pages::with_capacity(prims.len(), huge);
+    (0..prims.len() as u32)
         .into_par_iter()
         .map(|id| {
             if (id as usize) < triangles {
@@ -559,7 +578,7 @@ fn references(prims: &PrimitiveSet) -> Vec<BuildPrim> {
                 prims.finite_bounds_of(id).map_or(BuildPrim::DROPPED, |b| BuildPrim::new(&b, id))
             }
         })
-        .collect();
+        .collect_into_vec(&mut refs);
     if refs.par_iter().any(BuildPrim::is_dropped) {
         refs.retain(|p| !p.is_dropped());
     }
