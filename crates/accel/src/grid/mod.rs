@@ -142,6 +142,7 @@ impl Grid {
                 two_level::build(&layout, max_refs, &offsets, &cell_prims, &packed, &prim_bounds, params);
             (offsets, cell_prims, subs) = (two.offsets, two.cell_prims, two.subs);
         }
+        let packed = renumber_in_cell_order(packed, &mut cell_prims);
         let occupied = Occupancy::new(offsets.len() - 1, |c| offsets[c + 1] > offsets[c]);
         let top_occupied = Occupancy::new(subs.len(), |c| !subs[c].bounds.is_empty());
         let mut grid = Self {
@@ -230,6 +231,27 @@ impl Grid {
             sah_cost,
         }
     }
+}
+
+/// The primitives in the order the cells first list them, with `cell_prims` renumbered to
+/// match: the triangles of a cell and of the cells after it along x then sit side by side
+/// in memory, where the mesh's own order scattered them (a leaf's primitives are laid out
+/// together in the BVH and the KD-tree in the same way). The lists keep their order, so
+/// every cell tests the same triangles in the same order and every hit is unchanged.
+/// Primitives no cell lists (none, as the cells cover every box) follow in their order.
+fn renumber_in_cell_order(packed: Vec<PackedPrim>, cell_prims: &mut [u32]) -> Vec<PackedPrim> {
+    let mut new_index = vec![u32::MAX; packed.len()];
+    let mut order = Vec::with_capacity(packed.len());
+    for r in cell_prims.iter_mut() {
+        let k = &mut new_index[*r as usize];
+        if *k == u32::MAX {
+            *k = order.len() as u32;
+            order.push(*r);
+        }
+        *r = *k;
+    }
+    order.extend((0..packed.len() as u32).filter(|&i| new_index[i as usize] == u32::MAX));
+    order.into_iter().map(|i| packed[i as usize]).collect()
 }
 
 /// The resolution `res`, lowered until the grid has at most `max_cells` cells and the
@@ -471,6 +493,21 @@ mod tests {
         for x in [f32::INFINITY, f32::NEG_INFINITY] {
             assert_eq!(layout.coord(x, 1), floor(x), "x = {x}");
         }
+    }
+
+    #[test]
+    fn primitives_are_renumbered_in_the_order_the_cells_list_them() {
+        // Five triangles, ids 10..15; the cells list 3, 1, 3, 4, 1, 0; triangle 2 is in no
+        // cell. Every list must name the same triangles afterwards, in the same order.
+        let tri = |k: u32| PackedPrim::Triangle([Vec3::splat(k as f32); 3], 10 + k);
+        let packed: Vec<PackedPrim> = (0..5).map(tri).collect();
+        let before = [3u32, 1, 3, 4, 1, 0];
+        let mut lists = before;
+        let renumbered = renumber_in_cell_order(packed.clone(), &mut lists);
+        assert_eq!(lists, [0, 1, 0, 2, 1, 3]);
+        let ids = |l: &[u32], p: &[PackedPrim]| l.iter().map(|&i| p[i as usize].id()).collect::<Vec<_>>();
+        assert_eq!(ids(&lists, &renumbered), ids(&before, &packed));
+        assert_eq!(renumbered.iter().map(PackedPrim::id).collect::<Vec<_>>(), [13, 11, 14, 10, 12]);
     }
 
     #[test]
