@@ -69,6 +69,30 @@ pub trait Accel: Send + Sync {
     /// Whether anything is hit with t in [ray.t_min, ray.t_max]; returns at the first hit.
     fn occluded(&self, ray: &Ray) -> bool;
 
+    /// [`Accel::closest_hit`] of each ray of `rays`, into `out`. Answers exactly as the
+    /// one-ray query does; the BVH walks two rays at a time here, overlapping their
+    /// memory loads.
+    ///
+    /// # Panics
+    /// If `out` is not as long as `rays`.
+    fn closest_hits(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), out.len(), "one answer per ray");
+        for (r, o) in rays.iter().zip(out) {
+            *o = self.closest_hit(r);
+        }
+    }
+
+    /// [`Accel::occluded`] of each ray of `rays`, into `out`, as [`Accel::closest_hits`].
+    ///
+    /// # Panics
+    /// If `out` is not as long as `rays`.
+    fn occluded_many(&self, rays: &[Ray], out: &mut [bool]) {
+        assert_eq!(rays.len(), out.len(), "one answer per ray");
+        for (r, o) in rays.iter().zip(out) {
+            *o = self.occluded(r);
+        }
+    }
+
     /// [`Accel::closest_hit`], also counting the traversal work into `counters`.
     fn closest_hit_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> Option<Hit>;
 

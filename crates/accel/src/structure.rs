@@ -20,6 +20,19 @@ pub trait Structure: Send + Sync {
     fn closest_walk<C: Counter>(&self, ray: &Ray, c: &mut C) -> Option<Hit>;
     /// Whether anything is hit, counting the work into `c`.
     fn any_walk<C: Counter>(&self, ray: &Ray, c: &mut C) -> bool;
+    /// The closest hit of each ray of `rays` into `out` (as long), counting into `c`; a
+    /// structure whose walks gain from several rays in flight overrides it.
+    fn closest_batch<C: Counter>(&self, rays: &[Ray], out: &mut [Option<Hit>], c: &mut C) {
+        for (r, o) in rays.iter().zip(out) {
+            *o = self.closest_walk(r, c);
+        }
+    }
+    /// Whether each ray of `rays` hits anything, into `out` (as long), counting into `c`.
+    fn any_batch<C: Counter>(&self, rays: &[Ray], out: &mut [bool], c: &mut C) {
+        for (r, o) in rays.iter().zip(out) {
+            *o = self.any_walk(r, c);
+        }
+    }
     /// Checks every structural invariant.
     fn check_invariants(&self) -> Result<(), ValidationError>;
 }
@@ -42,6 +55,14 @@ impl<T: Structure> Accel for T {
     }
     fn occluded_counted(&self, ray: &Ray, counters: &mut TraversalCounters) -> bool {
         self.any_walk(ray, counters)
+    }
+    fn closest_hits(&self, rays: &[Ray], out: &mut [Option<Hit>]) {
+        assert_eq!(rays.len(), out.len(), "one answer per ray");
+        self.closest_batch(rays, out, &mut NoCounter);
+    }
+    fn occluded_many(&self, rays: &[Ray], out: &mut [bool]) {
+        assert_eq!(rays.len(), out.len(), "one answer per ray");
+        self.any_batch(rays, out, &mut NoCounter);
     }
     fn stats(&self) -> &AccelStats {
         self.build_stats()

@@ -124,6 +124,33 @@ fn check_scene(name: &str, prims: PrimitiveSet, n_rays: usize) {
             mismatches.len(),
             mismatches[0]
         );
+        check_batches(name, &sname, accel.as_ref(), &rays);
+    }
+}
+
+/// The batch queries answer each ray exactly as the one-ray queries do, whatever the
+/// batch's length (odd, one, none) and with invalid rays among valid ones.
+fn check_batches(name: &str, sname: &str, accel: &dyn Accel, rays: &[Ray]) {
+    let mut rays = rays.to_vec();
+    let nan = Ray { t_max: f32::NAN, ..rays[0] };
+    rays.insert(rays.len() / 2, nan);
+    rays.insert(1, Ray { t_min: 2.0, t_max: 1.0, ..rays[0] });
+    let mut start = 0usize;
+    for len in [0, 1, 2, 3, 7, 64, 1023, usize::MAX].into_iter().cycle() {
+        let batch = &rays[start..(start.saturating_add(len)).min(rays.len())];
+        let mut hits = vec![None; batch.len()];
+        let mut occ = vec![false; batch.len()];
+        accel.closest_hits(batch, &mut hits);
+        accel.occluded_many(batch, &mut occ);
+        for (k, r) in batch.iter().enumerate() {
+            let i = start + k;
+            assert_eq!(hits[k], accel.closest_hit(r), "{name}, {sname}: batch closest of ray {i} {r:?}");
+            assert_eq!(occ[k], accel.occluded(r), "{name}, {sname}: batch any-hit of ray {i} {r:?}");
+        }
+        start += batch.len();
+        if start == rays.len() {
+            break;
+        }
     }
 }
 

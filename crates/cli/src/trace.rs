@@ -53,6 +53,9 @@ fn write_output(
     Ok(())
 }
 
+/// Rays per batch query: the BVH walks each batch two rays at a time.
+const CHUNK: usize = 1024;
+
 pub fn run(a: &TraceArgs) -> Result<()> {
     let params = build_params(&a.params)?;
     if !is_std(&a.output) {
@@ -72,7 +75,17 @@ pub fn run(a: &TraceArgs) -> Result<()> {
     let start = Instant::now();
     let out_name = if is_std(&a.output) { Path::new("<stdout>") } else { a.output.as_path() };
     let hits = if a.occluded {
-        let occ: Vec<u8> = pool.install(|| rays.par_iter().map(|r| u8::from(accel.occluded(r))).collect());
+        let mut occ = vec![0u8; rays.len()];
+        pool.install(|| {
+            occ.par_chunks_mut(CHUNK).zip(rays.par_chunks(CHUNK)).for_each(|(out, rays)| {
+                let mut found = [false; CHUNK];
+                let found = &mut found[..rays.len()];
+                accel.occluded_many(rays, found);
+                for (o, &f) in out.iter_mut().zip(found.iter()) {
+                    *o = u8::from(f);
+                }
+            });
+        });
         write_output(
             &a.output,
             |out| npy::write_occluded_to(out, out_name, &occ),
@@ -83,15 +96,25 @@ pub fn run(a: &TraceArgs) -> Result<()> {
         // The instance column: the index of the instance hit (as `--aov instance` has
         // it), −1 for a primitive of the world's own and on a miss.
         let instance = |prim: u32| scene.instance_of(prim).map_or(-1.0, |(k, _)| k as f64);
-        let rows: Vec<[f64; 5]> = pool.install(|| {
-            rays.par_iter()
-                .map(|r| match accel.closest_hit(r) {
-                    Some(h) => {
-                        [f64::from(h.t), f64::from(h.u), f64::from(h.v), f64::from(h.prim), instance(h.prim)]
-                    }
-                    None => [f64::INFINITY, 0.0, 0.0, -1.0, -1.0],
-                })
-                .collect()
+        let mut rows = vec![[0.0f64; 5]; rays.len()];
+        pool.install(|| {
+            rows.par_chunks_mut(CHUNK).zip(rays.par_chunks(CHUNK)).for_each(|(out, rays)| {
+                let mut hits = [None; CHUNK];
+                let hits = &mut hits[..rays.len()];
+                accel.closest_hits(rays, hits);
+                for (o, h) in out.iter_mut().zip(hits.iter()) {
+                    *o = match h {
+                        Some(h) => [
+                            f64::from(h.t),
+                            f64::from(h.u),
+                            f64::from(h.v),
+                            f64::from(h.prim),
+                            instance(h.prim),
+                        ],
+                        None => [f64::INFINITY, 0.0, 0.0, -1.0, -1.0],
+                    };
+                }
+            });
         });
         write_output(
             &a.output,

@@ -49,8 +49,10 @@ impl Columns<'_> {
                 let mut buf = [EMPTY_RAY; COLUMN_CHUNK];
                 let buf = &mut buf[..t.len()];
                 rays.fill(chunk * COLUMN_CHUNK, buf);
-                for (k, ray) in buf.iter().enumerate() {
-                    let h = accel.closest_hit(ray);
+                let mut hits = [None; COLUMN_CHUNK];
+                let hits = &mut hits[..buf.len()];
+                accel.closest_hits(buf, hits);
+                for (k, h) in hits.iter().enumerate() {
                     let h = h.unwrap_or(Hit { t: f32::INFINITY, u: 0.0, v: 0.0, prim: u32::MAX });
                     (t[k], u[k], v[k]) = (h.t, h.u, h.v);
                     prim[k] = if h.prim == u32::MAX { -1 } else { i64::from(h.prim) };
@@ -200,9 +202,7 @@ pub fn occluded<'py>(
                     let mut buf = [EMPTY_RAY; COLUMN_CHUNK];
                     let buf = &mut buf[..out.len()];
                     rays.fill(chunk * COLUMN_CHUNK, buf);
-                    for (o, ray) in out.iter_mut().zip(buf.iter()) {
-                        *o = accel.occluded(ray);
-                    }
+                    accel.occluded_many(buf, out);
                 });
                 occ
             })

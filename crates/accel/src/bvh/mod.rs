@@ -3,8 +3,9 @@
 //! `binning.rs` holds the SAH sweep, `build.rs` the top-down construction, `node.rs` the
 //! 32-byte binary node, `traverse.rs` the queries; the layouts the queries walk are the
 //! binary tree, `wide.rs` (4-wide nodes) and `wide8.rs` (8-wide nodes, with the AVX2 and
-//! AVX-512 walks in `wide8_x86.rs`), made by `collapse.rs` from the binary tree, with
-//! their leaves in the blocks of `block.rs`.
+//! AVX-512 walks in `wide8_x86.rs` and their batch walk, two rays in flight, in
+//! `wide8_pair.rs`), made by `collapse.rs` from the binary tree, with their leaves in the
+//! blocks of `block.rs`.
 
 mod binning;
 #[cfg(target_arch = "x86_64")]
@@ -18,6 +19,8 @@ mod stable_rank;
 mod traverse;
 mod wide;
 mod wide8;
+#[cfg(target_arch = "x86_64")]
+mod wide8_pair;
 #[cfg(target_arch = "x86_64")]
 mod wide8_x86;
 
@@ -551,6 +554,17 @@ impl crate::structure::Structure for Bvh {
     }
     fn any_walk<C: crate::Counter>(&self, ray: &whitted_geom::Ray, c: &mut C) -> bool {
         self.any(ray, c)
+    }
+    fn closest_batch<C: crate::Counter>(
+        &self,
+        rays: &[whitted_geom::Ray],
+        out: &mut [Option<crate::Hit>],
+        c: &mut C,
+    ) {
+        self.closest_many(rays, out, c);
+    }
+    fn any_batch<C: crate::Counter>(&self, rays: &[whitted_geom::Ray], out: &mut [bool], c: &mut C) {
+        self.any_many(rays, out, c);
     }
     fn check_invariants(&self) -> Result<(), crate::ValidationError> {
         self.check()

@@ -130,6 +130,43 @@ impl Bvh {
         }
     }
 
+    /// The closest hit of each ray into `out`: the 8-wide layout walks the rays as a
+    /// batch (two in flight where the CPU has AVX2), the others one by one.
+    pub(crate) fn closest_many<C: Counter>(&self, rays: &[Ray], out: &mut [Option<Hit>], c: &mut C) {
+        debug_assert_eq!(rays.len(), out.len());
+        if self.params.layout != BvhLayout::Wide8 {
+            for (r, o) in rays.iter().zip(out) {
+                *o = self.closest_narrow(r, c);
+            }
+            return;
+        }
+        let make = |r: &Ray| block::Closest { best: None, t_max: r.t_max };
+        let done = |i: usize, v: &block::Closest| {
+            if let Some(o) = out.get_mut(i) {
+                *o = v.best;
+            }
+        };
+        self.kernel.batch::<C, _, true>(&self.wide8, &self.blocks, rays, self.test, make, done, c);
+    }
+
+    /// Whether each ray hits anything, into `out`, as [`Bvh::closest_many`].
+    pub(crate) fn any_many<C: Counter>(&self, rays: &[Ray], out: &mut [bool], c: &mut C) {
+        debug_assert_eq!(rays.len(), out.len());
+        if self.params.layout != BvhLayout::Wide8 {
+            for (r, o) in rays.iter().zip(out) {
+                *o = self.any_narrow(r, c);
+            }
+            return;
+        }
+        let make = |r: &Ray| block::Any { t_max: r.t_max, found: false };
+        let done = |i: usize, v: &block::Any| {
+            if let Some(o) = out.get_mut(i) {
+                *o = v.found;
+            }
+        };
+        self.kernel.batch::<C, _, false>(&self.wide8, &self.blocks, rays, self.test, make, done, c);
+    }
+
     /// The closest hit in the binary or 4-wide layout. Out of line: inlined, its stack
     /// (4 KiB, probed) and saved registers were paid by every 8-wide query too.
     #[inline(never)]

@@ -523,6 +523,25 @@ impl PortableKernel {
     ) {
         walk::<C, L, ORDERED>(nodes, blocks, ray, test, v, c)
     }
+    /// Each ray of `rays` walked on its own (see the x86 kernel's batch walk).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments, reason = "the batch walk's own arguments and the kernel")]
+    pub(super) fn batch<C: Counter, L: Leaves<C> + Copy, const ORDERED: bool>(
+        self,
+        nodes: &[Node8],
+        blocks: &[Block],
+        rays: &[Ray],
+        test: TriangleTest,
+        make: impl Fn(&Ray) -> L,
+        mut done: impl FnMut(usize, &L),
+        c: &mut C,
+    ) {
+        for (i, r) in rays.iter().enumerate() {
+            let mut v = make(r);
+            walk::<C, L, ORDERED>(nodes, blocks, r, test, &mut v, c);
+            done(i, &v);
+        }
+    }
 }
 
 #[cfg(test)]

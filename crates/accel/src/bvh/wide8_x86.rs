@@ -45,7 +45,7 @@ static COMPRESS: [u32; 256] = {
 /// The lanes of `idx` selected by `mask`, moved to the front in order (AVX2: by table).
 #[target_feature(enable = "avx2")]
 #[inline]
-fn compress_avx2(mask: i32, idx: __m256i) -> __m256i {
+pub(super) fn compress_avx2(mask: i32, idx: __m256i) -> __m256i {
     let shifts = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28);
     let fields = _mm256_srlv_epi32(_mm256_set1_epi32(COMPRESS[mask as usize & 255] as i32), shifts);
     _mm256_permutevar8x32_epi32(idx, _mm256_and_si256(fields, _mm256_set1_epi32(15)))
@@ -54,7 +54,7 @@ fn compress_avx2(mask: i32, idx: __m256i) -> __m256i {
 /// The lanes of `idx` selected by `mask`, moved to the front in order (AVX-512 VL).
 #[target_feature(enable = "avx2,avx512f,avx512vl")]
 #[inline]
-fn compress_avx512(mask: i32, idx: __m256i) -> __m256i {
+pub(super) fn compress_avx512(mask: i32, idx: __m256i) -> __m256i {
     _mm256_maskz_compress_epi32(mask as u8, idx)
 }
 
@@ -62,7 +62,7 @@ fn compress_avx512(mask: i32, idx: __m256i) -> __m256i {
 /// the next one the walk will pop, while it walks the nearest child.
 #[target_feature(enable = "sse")]
 #[inline]
-fn prefetch_boxes(nodes: &[Node8], r: u32) {
+pub(super) fn prefetch_boxes(nodes: &[Node8], r: u32) {
     if r & LEAF == 0 {
         // Prefetching reads nothing: an address past the nodes is harmless.
         let p = nodes.as_ptr().wrapping_add(r as usize).cast::<i8>();
@@ -284,6 +284,41 @@ impl Kernel {
             // SAFETY: likewise for AVX-512 F and VL and the AVX2 walk's sets.
             Isa::Avx512 => unsafe { walk_avx512::<C, L, ORDERED>(nodes, blocks, ray, test, v, c) },
             Isa::Auto | Isa::Portable => super::wide8::walk::<C, L, ORDERED>(nodes, blocks, ray, test, v, c),
+        }
+    }
+
+    /// Walks each ray of `rays` with a visitor made by `make`, handing it to `done` with
+    /// the ray's index once the walk ends: two rays at a time where the CPU has AVX2
+    /// (`wide8_pair.rs`), one after the other on the portable path. Each ray's answer is
+    /// the one [`Kernel::walk`] gives.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments, reason = "the batch walk's own arguments and the kernel")]
+    pub(super) fn batch<C: Counter, L: Leaves<C> + Copy, const ORDERED: bool>(
+        self,
+        nodes: &[Node8],
+        blocks: &[Block],
+        rays: &[Ray],
+        test: TriangleTest,
+        make: impl Fn(&Ray) -> L,
+        mut done: impl FnMut(usize, &L),
+        c: &mut C,
+    ) {
+        match self.0 {
+            // SAFETY: as in `walk`: the CPU has the AVX2 walk's sets.
+            Isa::Avx2 => unsafe {
+                super::wide8_pair::batch_avx2::<C, L, _, ORDERED>(nodes, blocks, rays, test, make, done, c);
+            },
+            // SAFETY: as in `walk`: the CPU has the AVX-512 walk's sets.
+            Isa::Avx512 => unsafe {
+                super::wide8_pair::batch_avx512::<C, L, _, ORDERED>(nodes, blocks, rays, test, make, done, c);
+            },
+            Isa::Auto | Isa::Portable => {
+                for (i, r) in rays.iter().enumerate() {
+                    let mut v = make(r);
+                    super::wide8::walk::<C, L, ORDERED>(nodes, blocks, r, test, &mut v, c);
+                    done(i, &v);
+                }
+            }
         }
     }
 }

@@ -23,24 +23,27 @@ use whitted_geom::Ray;
 use whitted_render::Scene;
 
 /// Runs the query over `rays` once, on this thread or on `pool`, returning seconds and
-/// the number of hits.
+/// the number of hits. The rays go in chunks of 1024 to the batch queries, as a renderer
+/// or the `trace` command hands them over.
 fn run(accel: &dyn Accel, rays: &[Ray], any: bool, pool: Option<&rayon::ThreadPool>) -> (f64, u64) {
+    const CHUNK: usize = 1024;
     let count = |chunk: &[Ray]| -> u64 {
-        chunk
-            .iter()
-            .map(|r| {
-                if any {
-                    u64::from(accel.occluded(black_box(r)))
-                } else {
-                    u64::from(accel.closest_hit(black_box(r)).is_some())
-                }
-            })
-            .sum()
+        if any {
+            let mut out = [false; CHUNK];
+            let out = &mut out[..chunk.len()];
+            accel.occluded_many(black_box(chunk), out);
+            out.iter().map(|&o| u64::from(o)).sum()
+        } else {
+            let mut out = [None; CHUNK];
+            let out = &mut out[..chunk.len()];
+            accel.closest_hits(black_box(chunk), out);
+            out.iter().map(|o| u64::from(o.is_some())).sum()
+        }
     };
     let start = Instant::now();
     let hits = match pool {
-        None => count(rays),
-        Some(p) => p.install(|| rays.par_chunks(1024).map(count).sum()),
+        None => rays.chunks(CHUNK).map(count).sum(),
+        Some(p) => p.install(|| rays.par_chunks(CHUNK).map(count).sum()),
     };
     (start.elapsed().as_secs_f64(), black_box(hits))
 }
