@@ -327,31 +327,4 @@ mod tests {
         let (film, _) = crate::render(&s, accel.as_ref(), &opts, &|_| {}).unwrap();
         assert_eq!(layers.image.as_deref(), Some(film.pixels()));
     }
-
-    /// `render` asks the camera rays of a pixel in batches and the AOV pass one by one:
-    /// the images agree to the bit, with batches that do not divide the sample count,
-    /// mirror rays after the batched camera hits, and every structure.
-    #[test]
-    fn batched_camera_rays_give_the_image_of_single_ones() {
-        let mut b = SceneBuilder::new();
-        (b.film.width, b.film.height, b.film.samples_per_pixel) = (12, 9, 37);
-        let matte = b.add_material(Material::default());
-        let mirror = b.add_material(Material { mirror: Vec3::splat(0.6), ..Material::default() });
-        b.add_sphere(Sphere::new(Vec3::new(-0.6, 0.0, 0.0), 0.7), mirror).unwrap();
-        b.add_sphere(Sphere::new(Vec3::new(0.8, 0.2, -0.5), 0.6), matte).unwrap();
-        b.add_light(crate::light::Light::Point {
-            position: Vec3::new(2.0, 3.0, 4.0),
-            intensity: Vec3::splat(20.0),
-        })
-        .unwrap();
-        let s = b.build().unwrap();
-        let opts = RenderOptions { crop: None, tile_size: 4 };
-        for kind in [AccelKind::Bvh, AccelKind::KdTree, AccelKind::Grid, AccelKind::Brute] {
-            let accel = build(kind, s.primitives().clone(), &BuildParams::default());
-            let (layers, _) = render_aovs(&s, accel.as_ref(), &[Aov::Cost], true, &opts, &|_| {}).unwrap();
-            let (film, counts) = crate::render(&s, accel.as_ref(), &opts, &|_| {}).unwrap();
-            assert_eq!(layers.image.as_deref(), Some(film.pixels()), "{kind}");
-            assert!(counts.rays.reflection > 0 && counts.rays.shadow > 0, "{kind}: {:?}", counts.rays);
-        }
-    }
 }

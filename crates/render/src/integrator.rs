@@ -18,18 +18,6 @@ use whitted_geom::{Ray, SpawnPoint, spawn_ray, spawn_ray_to};
 /// secondary rays: hit nothing) or blocked (shadow rays); whitted's bound on the work.
 const MAX_HOLES: u32 = 256;
 
-/// The shadow rays of one light at one shading point asked of the structure in one batch
-/// query.
-const SHADOW_BATCH: usize = 16;
-
-/// A light sample whose shadow ray is still to be traced: what its Phong term needs.
-#[derive(Clone, Copy, Debug, Default)]
-struct Unblocked {
-    wi: Vec3,
-    weight: Vec3,
-    cos: f32,
-}
-
 /// How the integrator asks its ray queries: plainly, or counting the traversal work. The
 /// integrator is generic over this, so the plain path has no counting code in it at all.
 pub trait Queries {
@@ -37,12 +25,6 @@ pub trait Queries {
     fn closest_hit(&mut self, accel: &dyn Accel, ray: &Ray) -> Option<Hit>;
     /// Whether anything blocks `ray`.
     fn occluded(&mut self, accel: &dyn Accel, ray: &Ray) -> bool;
-    /// Whether anything blocks each ray of `rays`, into `out` (as long).
-    fn occluded_many(&mut self, accel: &dyn Accel, rays: &[Ray], out: &mut [bool]) {
-        for (r, o) in rays.iter().zip(out) {
-            *o = self.occluded(accel, r);
-        }
-    }
 }
 
 /// Queries that count nothing.
@@ -57,34 +39,6 @@ impl Queries for PlainQueries {
     #[inline(always)]
     fn occluded(&mut self, accel: &dyn Accel, ray: &Ray) -> bool {
         accel.occluded(ray)
-    }
-    #[inline(always)]
-    fn occluded_many(&mut self, accel: &dyn Accel, rays: &[Ray], out: &mut [bool]) {
-        accel.occluded_many(rays, out);
-    }
-}
-
-/// Plain queries whose first closest hit is already known: a camera ray's, found with the
-/// other camera rays of its pixel in one batch query ([`Accel::closest_hits`]). The later
-/// queries of the path are asked of the structure.
-#[derive(Clone, Copy, Debug)]
-pub struct FirstHitKnown(pub Option<Option<Hit>>);
-
-impl Queries for FirstHitKnown {
-    #[inline(always)]
-    fn closest_hit(&mut self, accel: &dyn Accel, ray: &Ray) -> Option<Hit> {
-        match self.0.take() {
-            Some(hit) => hit,
-            None => accel.closest_hit(ray),
-        }
-    }
-    #[inline(always)]
-    fn occluded(&mut self, accel: &dyn Accel, ray: &Ray) -> bool {
-        accel.occluded(ray)
-    }
-    #[inline(always)]
-    fn occluded_many(&mut self, accel: &dyn Accel, rays: &[Ray], out: &mut [bool]) {
-        accel.occluded_many(rays, out);
     }
 }
 
@@ -299,80 +253,40 @@ impl<'a> Whitted<'a> {
         } else {
             (Vec3::ZERO, 0.0)
         };
-        // The Phong term times the sample's weight and cos θ.
-        let term = |s: &Unblocked| {
-            let mut f = diffuse;
-            if lobes.ks != Vec3::ZERO {
-                let r = reflect(-s.wi, ns);
-                f += lobes.highlight(s.wi, wo) * (spec_norm * r.dot(wo).max(0.0).powf(exponent));
-            }
-            f * s.weight * s.cos
-        };
         let mut l = Vec3::ZERO;
         // Every shadow ray leaves the same point: its offset origin is computed once.
         let origin = SpawnPoint::new(si.p, ng);
-        let batched = !self.scene.has_cutouts();
         for prepared in self.scene.prepared_lights() {
             let light = prepared.light();
             let n = light.sample_count();
             let strata = prepared.strata();
-            let mut walk = strata.walk().take(n as usize);
             let mut sum = Vec3::ZERO;
-            // The light's samples in rounds of up to SHADOW_BATCH: each round's shadow
-            // rays go to the structure in one batch query (walked two at a time by the
-            // BVH), then the unblocked ones are summed in the samples' order, so the sum
-            // is the one of tracing each on its own, to the bit.
-            loop {
-                let mut rays = [Ray::new(Vec3::ZERO, Vec3::ZERO); SHADOW_BATCH];
-                let mut held = [Unblocked::default(); SHADOW_BATCH];
-                let mut k = 0;
-                let mut more = false;
-                for stratum in walk.by_ref() {
-                    let u = if light.is_area() {
-                        strata.cell_at(stratum, path.rng.next_vec2())
-                    } else {
-                        Default::default()
-                    };
-                    let Some(s) = prepared.sample(si.p, u) else { continue };
-                    let cos = ns.dot(s.wi);
-                    // A light below the geometric surface is blocked by the surface itself.
-                    if cos <= 0.0 || ng.dot(s.wi) <= 0.0 {
-                        continue;
-                    }
-                    let shadow = match s.target {
-                        Some(y) => origin.ray_to(y),
-                        None => origin.ray(s.wi),
-                    };
-                    path.counts.shadow += 1;
-                    let sample = Unblocked { wi: s.wi, weight: s.weight, cos };
-                    if !batched {
-                        if !self.occluded(&shadow, s.target, path) {
-                            sum += term(&sample);
-                        }
-                        continue;
-                    }
-                    (rays[k], held[k]) = (shadow, sample);
-                    k += 1;
-                    if k == SHADOW_BATCH {
-                        more = true;
-                        break;
-                    }
+            for stratum in strata.walk().take(n as usize) {
+                let u = if light.is_area() {
+                    strata.cell_at(stratum, path.rng.next_vec2())
+                } else {
+                    Default::default()
+                };
+                let Some(s) = prepared.sample(si.p, u) else { continue };
+                let cos = ns.dot(s.wi);
+                // A light below the geometric surface is blocked by the surface itself.
+                if cos <= 0.0 || ng.dot(s.wi) <= 0.0 {
+                    continue;
                 }
-                if k == 1 {
-                    // One ray (every delta light): the one-ray query.
-                    if !path.q.occluded(self.accel, &rays[0]) {
-                        sum += term(&held[0]);
-                    }
-                } else if k > 1 {
-                    let mut blocked = [false; SHADOW_BATCH];
-                    path.q.occluded_many(self.accel, &rays[..k], &mut blocked[..k]);
-                    for (sample, _) in held.iter().zip(blocked).take(k).filter(|(_, b)| !b) {
-                        sum += term(sample);
-                    }
+                let shadow = match s.target {
+                    Some(y) => origin.ray_to(y),
+                    None => origin.ray(s.wi),
+                };
+                path.counts.shadow += 1;
+                if self.occluded(&shadow, s.target, path) {
+                    continue;
                 }
-                if !more {
-                    break;
+                let mut f = diffuse;
+                if lobes.ks != Vec3::ZERO {
+                    let r = reflect(-s.wi, ns);
+                    f += lobes.highlight(s.wi, wo) * (spec_norm * r.dot(wo).max(0.0).powf(exponent));
                 }
+                sum += f * s.weight * cos;
             }
             // One sample (every delta light, and area lights at `--light-samples 1`): the
             // mean is the sample itself, without a division on the path's critical chain.

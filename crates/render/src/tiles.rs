@@ -7,15 +7,14 @@
 
 use crate::error::SceneError;
 use crate::film::{CropWindow, Film, FilterSampler};
-use crate::integrator::{FirstHitKnown, RayCounts, Whitted};
-use crate::sampling::{PixelStreams, Rng, Strata};
+use crate::integrator::{RayCounts, Whitted};
+use crate::sampling::{PixelStreams, Strata};
 use crate::scene::Scene;
 use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 use whitted_accel::Accel;
-use whitted_geom::Ray;
 
 /// How to cut up and run a render.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -125,9 +124,6 @@ where
     (film, counts)
 }
 
-/// The camera rays of a pixel asked of the structure in one batch query.
-const CAMERA_BATCH: usize = 16;
-
 /// Renders `scene` with the Whitted integrator, answering ray queries with `accel`.
 ///
 /// # Errors
@@ -152,38 +148,16 @@ pub fn render(
     let (film, rays) = render_pixels(window, options.tile_size, progress, |x, y, counts| {
         let mut sum = Vec3::ZERO;
         let streams = PixelStreams::new(x, y, seed);
-        let mut walk = (0..spp).zip(strata.walk());
-        // The pixel's camera rays go to the structure CAMERA_BATCH at a time, whose BVH
-        // walks them two at a time; each sample then goes on from its ray's hit with its
-        // own stream where the camera left it, so the image is the one of tracing each
-        // sample on its own, to the bit.
-        let mut rays = [Ray::new(Vec3::ZERO, Vec3::ZERO); CAMERA_BATCH];
-        let mut rngs: [Option<Rng>; CAMERA_BATCH] = Default::default();
-        let mut hits = [None; CAMERA_BATCH];
-        loop {
-            let mut n = 0;
-            // The buffer first: a zip asks its first iterator first, so the sample that finds
-            // the buffer full stays in `walk` for the next round.
-            for ((ray, slot), (s, stratum)) in rays.iter_mut().zip(&mut rngs).zip(walk.by_ref()) {
-                let mut rng = streams.sample(s);
-                let u = strata.cell_at(stratum, rng.next_vec2());
-                let film_point = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(u);
-                *ray = camera.sample_ray(film_point, || rng.next_vec2());
-                *slot = Some(rng);
-                n += 1;
-            }
-            if n == 0 {
-                break;
-            }
-            accel.closest_hits(&rays[..n], &mut hits[..n]);
-            for ((ray, slot), &hit) in rays.iter().zip(&mut rngs).zip(&hits).take(n) {
-                let Some(rng) = slot.as_mut() else { continue };
-                let l = integrator.radiance_with(ray, rng, counts, &mut FirstHitKnown(Some(hit)));
-                if l.is_finite() {
-                    sum += l;
-                } else {
-                    non_finite.fetch_add(1, Ordering::Relaxed);
-                }
+        for (s, stratum) in (0..spp).zip(strata.walk()) {
+            let mut rng = streams.sample(s);
+            let u = strata.cell_at(stratum, rng.next_vec2());
+            let film_point = Vec2::new(x as f32 + 0.5, y as f32 + 0.5) + filter.sample_offset(u);
+            let ray = camera.sample_ray(film_point, || rng.next_vec2());
+            let l = integrator.radiance(&ray, &mut rng, counts);
+            if l.is_finite() {
+                sum += l;
+            } else {
+                non_finite.fetch_add(1, Ordering::Relaxed);
             }
         }
         sum / spp as f32
