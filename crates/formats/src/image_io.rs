@@ -260,6 +260,20 @@ pub fn read_pfm(path: &Path) -> Result<(u32, u32, Vec<Vec3>), FormatError> {
 /// # Errors
 /// The file cannot be read or decoded, or is larger than the decoder's memory limit.
 pub fn read_texture(path: &Path) -> Result<Image, FormatError> {
+    read_encoded_texture(path, true)
+}
+
+/// Reads an image file (PNG or JPEG) whose values are data, not colours (a normal map:
+/// pbrt-v4 reads it with `ColorEncoding::Linear`, glTF's `normalTexture` is linear): each
+/// 8- or 16-bit value over its largest, without the sRGB decoding of [`read_texture`].
+///
+/// # Errors
+/// As [`read_texture`].
+pub fn read_linear_texture(path: &Path) -> Result<Image, FormatError> {
+    read_encoded_texture(path, false)
+}
+
+fn read_encoded_texture(path: &Path, srgb: bool) -> Result<Image, FormatError> {
     let reader = image::ImageReader::open(path).map_err(|e| FormatError::io(path, &e))?;
     crate::io::note_input(path);
     let reader = reader.with_guessed_format().map_err(|e| FormatError::io(path, &e))?;
@@ -272,7 +286,12 @@ pub fn read_texture(path: &Path) -> Result<Image, FormatError> {
         _ => img
             .to_rgb16()
             .pixels()
-            .map(|p| Vec3::from(p.0.map(|c| srgb_to_linear(f32::from(c) / 65535.0))))
+            .map(|p| {
+                Vec3::from(p.0.map(|c| {
+                    let x = f32::from(c) / 65535.0;
+                    if srgb { srgb_to_linear(x) } else { x }
+                }))
+            })
             .collect(),
     };
     Image::new(w, h, texels).ok_or_else(|| FormatError::invalid(path, "the image is empty"))

@@ -13,19 +13,34 @@ use whitted_render::{Dielectric, Image, Material, MaterialId, Mesh, SceneBuilder
 
 /// Image textures already read, by path, so a scene reads each file once.
 #[derive(Debug, Default)]
-pub struct TextureCache(HashMap<PathBuf, Arc<Image>>);
+pub struct TextureCache(HashMap<(PathBuf, bool), Arc<Image>>);
 
 impl TextureCache {
-    /// The texture at `path`, read on first use.
+    /// The texture at `path`, read on first use (sRGB-decoded, [`read_texture`]).
     ///
     /// # Errors
     /// The image cannot be read or decoded.
     pub fn get(&mut self, path: &Path) -> Result<Arc<Image>, FormatError> {
-        if let Some(img) = self.0.get(path) {
+        self.get_encoded(path, true)
+    }
+
+    /// The data image (a normal map) at `path`, read on first use without sRGB decoding
+    /// ([`crate::image_io::read_linear_texture`]).
+    ///
+    /// # Errors
+    /// The image cannot be read or decoded.
+    pub fn get_linear(&mut self, path: &Path) -> Result<Arc<Image>, FormatError> {
+        self.get_encoded(path, false)
+    }
+
+    fn get_encoded(&mut self, path: &Path, srgb: bool) -> Result<Arc<Image>, FormatError> {
+        let key = (path.to_path_buf(), srgb);
+        if let Some(img) = self.0.get(&key) {
             return Ok(img.clone());
         }
-        let img = Arc::new(read_texture(path)?);
-        self.0.insert(path.to_path_buf(), img.clone());
+        let read = if srgb { read_texture } else { crate::image_io::read_linear_texture };
+        let img = Arc::new(read(path)?);
+        self.0.insert(key, img.clone());
         Ok(img)
     }
 }

@@ -137,6 +137,17 @@ impl Instances {
         proto.meshes.derivatives(local, object_ng).map(|d| inst.world_from_object.transform_vector3(d))
     }
 
+    /// Instance `k`'s triangle `local`'s own tangent at barycentrics (`u`, `v`) in world
+    /// space, and its bitangent sign (flipped by a mirroring transformation, as
+    /// `Mesh::transform` flips it); `None` for a mesh without tangents.
+    pub(crate) fn tangent(&self, k: usize, local: u32, u: f32, v: f32) -> Option<(Vec3, f32)> {
+        let inst = &self.instances[k];
+        let proto = &self.prototypes[inst.prototype as usize];
+        let (t, sign) = proto.meshes.tangent(local, u, v)?;
+        let flip = if inst.world_from_object.matrix3.determinant() < 0.0 { -sign } else { sign };
+        Some((inst.world_from_object.transform_vector3(t), flip))
+    }
+
     /// The world-space box of every instance.
     pub(crate) fn bounds(&self) -> Aabb {
         self.instances

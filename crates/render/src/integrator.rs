@@ -152,8 +152,13 @@ impl<'a> Whitted<'a> {
         // incidence. The unit direction is made only where shading needs it (highlights,
         // mirrors, refraction), not for every diffuse hit (a square root and a division).
         let front = ray.dir.dot(si.ng) < 0.0;
-        // A bump map tilts the shading normal; a roughness texture sets the exponent here.
-        let ns = if mat.bump.is_some() { self.scene.shading_normal(mat, hit, si) } else { si.ns };
+        // A bump or normal map tilts the shading normal (only shading: shadow rays leave
+        // along the geometric normal); a roughness texture sets the exponent here.
+        let ns = if mat.bump.is_some() || mat.normal_map.is_some() {
+            self.scene.shading_normal(mat, hit, si)
+        } else {
+            si.ns
+        };
         let exponent = mat.roughness.as_ref().map_or(mat.exponent, |r| r.exponent(si.uv, si.p));
         // Both normals turned toward the viewer.
         let (ng, ns) = if front { (si.ng, ns) } else { (-si.ng, -ns) };

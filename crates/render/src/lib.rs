@@ -43,6 +43,7 @@ pub mod light;
 pub mod material;
 pub mod mesh;
 pub mod metal_rough;
+pub mod normal_map;
 pub mod optics;
 pub mod sampling;
 pub mod scene;
@@ -66,6 +67,7 @@ pub use material::{
 };
 pub use mesh::Mesh;
 pub use metal_rough::MetalRough;
+pub use normal_map::NormalMap;
 pub use scene::{Overrides, PrototypeId, RenderSettings, Scene, SceneBuilder, SurfaceInteraction};
 pub use texture::{CheckerSpace, Image, Texture};
 pub use tiles::{RenderOptions, RenderStats, render, render_pixels, render_tiles};

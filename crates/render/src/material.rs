@@ -2,6 +2,7 @@
 
 use crate::error::SceneError;
 use crate::metal_rough::MetalRough;
+use crate::normal_map::NormalMap;
 use crate::texture::Texture;
 use glam::Vec3;
 
@@ -138,6 +139,9 @@ pub struct Material {
     /// A bump map: a float texture of heights along the shading normal, in scene units
     /// (pbrt's `displacement`), which tilts the shading normal (see `bump.rs`).
     pub bump: Option<Texture>,
+    /// A tangent-space normal map (pbrt's `normalmap`, glTF's `normalTexture`), which
+    /// replaces the shading normal where there is no bump map (see `normal_map.rs`).
+    pub normal_map: Option<NormalMap>,
     /// k_r: the mirror reflectance (ignored for a dielectric, whose Fresnel term decides).
     pub mirror: Vec3,
     /// Whether `mirror` is F₀ of Schlick's approximation.
@@ -170,6 +174,7 @@ impl Default for Material {
             exponent: 1.0,
             roughness: None,
             bump: None,
+            normal_map: None,
             mirror: Vec3::ZERO,
             mirror_fresnel: MirrorFresnel::None,
             dielectric: None,
@@ -278,6 +283,14 @@ impl Material {
             return Err(SceneError::Material(format!(
                 "{n}: metallic and roughness must be in [0, 1], got {} and {}",
                 mr.metallic, mr.roughness
+            )));
+        }
+        if let Some(m) = &self.normal_map
+            && !m.scale.is_finite()
+        {
+            return Err(SceneError::Material(format!(
+                "{n}: normal map scale must be finite, got {}",
+                m.scale
             )));
         }
         if let Some(m) = &self.mix

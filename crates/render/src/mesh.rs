@@ -2,7 +2,7 @@
 
 use crate::error::SceneError;
 use crate::material::MaterialId;
-use glam::{Affine3A, Vec2, Vec3};
+use glam::{Affine3A, Vec2, Vec3, Vec4};
 
 /// An indexed triangle mesh.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -16,6 +16,10 @@ pub struct Mesh {
     /// Per-vertex colours (linear RGB) multiplying the material's diffuse texture (glTF's
     /// `COLOR_0`): empty, or one per position.
     pub colours: Vec<Vec3>,
+    /// Per-vertex tangents for normal mapping (glTF's `TANGENT`): xyz along ∂p/∂u, w = ±1
+    /// the bitangent's sign (B = w·N × T); empty, or one per position. Without them,
+    /// tangents come from the triangles' uv.
+    pub tangents: Vec<Vec4>,
     /// Triangles as indices into the vertex arrays; the front face is the side
     /// (p₁ − p₀) × (p₂ − p₀) points to.
     pub indices: Vec<[u32; 3]>,
@@ -55,6 +59,12 @@ impl Mesh {
                 self.colours.len()
             )));
         }
+        if !self.tangents.is_empty() && self.tangents.len() != n {
+            return Err(SceneError::Geometry(format!(
+                "mesh has {} tangents for {n} vertices",
+                self.tangents.len()
+            )));
+        }
         if self.materials.len() != 1 && self.materials.len() != self.indices.len() {
             return Err(SceneError::Geometry(format!(
                 "mesh has {} materials for {} triangles",
@@ -82,6 +92,13 @@ impl Mesh {
         let normal_matrix = world_from_object.matrix3.inverse().transpose();
         for n in &mut self.normals {
             *n = normal_matrix.mul_vec3a((*n).into()).normalize_or_zero().into();
+        }
+        // Tangents are vectors: the linear part itself. A mirror reverses N × T against
+        // the carried bitangent, so w flips with the winding.
+        let flip = if world_from_object.matrix3.determinant() < 0.0 { -1.0 } else { 1.0 };
+        for t in &mut self.tangents {
+            let xyz = world_from_object.matrix3.mul_vec3a(t.truncate().into());
+            *t = Vec3::from(xyz).normalize_or_zero().extend(t.w * flip);
         }
         if world_from_object.matrix3.determinant() < 0.0 {
             for t in &mut self.indices {
@@ -116,6 +133,7 @@ impl Mesh {
             normals: Vec::new(),
             uvs: vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)],
             colours: Vec::new(),
+            tangents: Vec::new(),
             indices: vec![[0, 1, 2], [0, 2, 3]],
             materials: vec![material],
         }

@@ -10,6 +10,7 @@ use crate::instance::{Instance, Instances, Prototype, TwoLevel};
 use crate::light::{Light, PreparedLight};
 use crate::material::{Material, MaterialId};
 use crate::mesh::Mesh;
+use crate::normal_map::NormalMap;
 use crate::surface::MeshSet;
 
 /// The deepest chain of mixes of mixes that [`Scene::shading_material`] follows.
@@ -338,13 +339,37 @@ impl Scene {
     #[cold]
     #[inline(never)]
     pub(crate) fn shading_normal(&self, mat: &Material, hit: Hit, si: SurfaceInteraction) -> Vec3 {
-        match &mat.bump {
-            None => si.ns,
-            Some(displacement) => {
+        // pbrt-v4 (`MaterialEvalContext` users in materials.h): a displacement, else a
+        // normal map.
+        match (&mat.bump, &mat.normal_map) {
+            (Some(displacement), _) => {
                 let [dpdu, dpdv] = self.derivatives(&hit, &si);
                 crate::bump::bumped_normal(displacement, &si, dpdu, dpdv)
             }
+            (None, Some(map)) => {
+                let (tangent, sign) = self.tangent(map, &hit, &si);
+                crate::normal_map::mapped_normal(map, &si, tangent, sign)
+            }
+            (None, None) => si.ns,
         }
+    }
+
+    /// The tangent and bitangent sign of normal map `map` at `si` (the hit `hit`): the
+    /// mesh's own (glTF `TANGENT`) where it has them, else ∂p/∂u of the map's coordinates
+    /// and the handedness of the uv mapping at the shading normal (see `normal_map.rs`).
+    fn tangent(&self, map: &NormalMap, hit: &Hit, si: &SurfaceInteraction) -> (Vec3, f32) {
+        let nt = self.prims.triangle_count() as u32;
+        let own = if let Some((k, local)) = self.instance_of(hit.prim) {
+            self.instances.tangent(k, local, hit.u, hit.v)
+        } else if hit.prim < nt {
+            self.world.tangent(hit.prim, hit.u, hit.v)
+        } else {
+            None
+        };
+        own.unwrap_or_else(|| {
+            let [dpdu, dpdv] = map.map_derivatives(self.derivatives(hit, si));
+            (dpdu, crate::normal_map::handedness(si.ns, dpdu, dpdv))
+        })
     }
 }
 

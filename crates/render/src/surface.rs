@@ -163,6 +163,21 @@ impl MeshSet {
         };
         crate::bump::triangle_derivatives(p, uv, ng)
     }
+
+    /// The mesh's own tangent at barycentrics (`u`, `v`) of triangle `prim` (one of these
+    /// meshes' triangles), interpolated, with the sign of its w (the first vertex's: w is
+    /// ±1 per vertex, equal over a triangle but for seams); `None` for a mesh without.
+    pub(crate) fn tangent(&self, prim: u32, u: f32, v: f32) -> Option<(Vec3, f32)> {
+        let mesh_index = self.mesh_of(prim);
+        let mesh = &self.meshes[mesh_index];
+        if mesh.tangents.is_empty() {
+            return None;
+        }
+        let local = (prim - self.first_triangle[mesh_index]) as usize;
+        let [t0, t1, t2] = mesh.indices[local].map(|i| mesh.tangents[i as usize]);
+        let t = (1.0 - u - v) * t0.truncate() + u * t1.truncate() + v * t2.truncate();
+        Some((t, if t0.w < 0.0 { -1.0 } else { 1.0 }))
+    }
 }
 
 #[cfg(test)]

@@ -458,6 +458,7 @@ fn material(
             mix: None,
             roughness: None,
             bump: None,
+            normal_map: None,
         };
     }
     Material {
@@ -476,6 +477,7 @@ fn material(
         mix: None,
         roughness: None,
         bump: None,
+        normal_map: None,
     }
 }
 
@@ -534,7 +536,8 @@ fn primitive(
         return Err(bad(path, format!("index {i} is out of range (the primitive has {n} vertices)")));
     }
     let indices = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    let mut mesh = Mesh { positions, normals, uvs, colours, indices, materials: vec![material] };
+    let mut mesh =
+        Mesh { positions, normals, uvs, colours, tangents: Vec::new(), indices, materials: vec![material] };
     if mesh.normals.is_empty() {
         mesh.compute_vertex_normals();
     }

@@ -8,7 +8,7 @@ use crate::error::{FormatError, Location};
 use crate::spectrum::{Spectrum, SpectrumUse, conductor_f0};
 use glam::{Vec2, Vec3};
 use whitted_render::{
-    CheckerSpace, Dielectric, Material, MaterialId, MirrorFresnel, Mix, Roughness, Texture,
+    CheckerSpace, Dielectric, Material, MaterialId, MirrorFresnel, Mix, NormalMap, Roughness, Texture,
 };
 
 impl Reader {
@@ -403,16 +403,30 @@ impl Reader {
                 t => Some(t),
             },
         };
-        let m = Material { bump, ..m };
-        for q in p.list.iter().filter(|q| ["normalmap", "type"].contains(&q.name.as_str())) {
-            q.used.set(true);
-            if q.name != "type" {
-                self.warn(
-                    &format!("material {}", q.name),
-                    at,
-                    format!("material \"{}\" (normal mapping) is not applied", q.name),
-                );
+        // Every material but `mix` also takes a tangent-space `normalmap` image, resolved
+        // as textures' filenames are, read without sRGB decoding (pbrt-v4 reads it with
+        // `ColorEncoding::Linear`); a displacement wins over it, as in pbrt-v4's `GetBSDF`.
+        let normal_map = match (kind, p.string("normalmap")) {
+            ("mix", _) | (_, None) => None,
+            (_, Some(f)) => {
+                let file = self.base.join(f);
+                let image = self
+                    .images
+                    .get_linear(&file)
+                    .map_err(|e| FormatError::at(at.clone(), format!("Material normalmap: {e}")))?;
+                if bump.is_some() {
+                    self.warn(
+                        "normalmap and displacement",
+                        at,
+                        "material with both \"displacement\" and \"normalmap\": the normal map is not applied (as in pbrt-v4)".into(),
+                    );
+                }
+                Some(NormalMap::new(image))
             }
+        };
+        let m = Material { bump, normal_map, ..m };
+        for q in p.list.iter().filter(|q| q.name == "type") {
+            q.used.set(true);
         }
         m.validate().map_err(|e| FormatError::at(at.clone(), e.to_string()))?;
         Ok(m)
@@ -505,6 +519,43 @@ mod tests {
             notes[0].starts_with("t.pbrt:1:1:") && notes[0].contains("dispersion is dropped"),
             "{notes:?}"
         );
+    }
+
+    #[test]
+    fn normalmaps_are_read_linear_from_the_main_files_folder_and_a_missing_one_is_located() {
+        let root = std::env::temp_dir().join(format!("whitted-pbrt-normalmap-{}", std::process::id()));
+        std::fs::create_dir_all(root.join("textures")).unwrap();
+        std::fs::create_dir_all(root.join("scene")).unwrap();
+        // One texel tilted toward +x: (0.6, 0, 0.8) as 8-bit RGB, (n + 1)/2 · 255.
+        let texel = [204u8, 128, 230];
+        image::RgbImage::from_raw(1, 1, texel.to_vec()).unwrap().save(root.join("textures/n.png")).unwrap();
+        std::fs::write(
+            root.join("scene/materials.pbrt"),
+            "Material \"coateddiffuse\" \"string normalmap\" \"textures/n.png\"\n",
+        )
+        .unwrap();
+        let main = root.join("main.pbrt");
+        std::fs::write(&main, "Include \"scene/materials.pbrt\"\n").unwrap();
+        let loaded = load_pbrt(&main).unwrap();
+        assert!(loaded.warnings.0.is_empty(), "{:?}", loaded.warnings.0);
+        let m = loaded.builder.materials().last().unwrap();
+        let map = m.normal_map.as_ref().expect("a normal map");
+        // Linear: 128/255, not the sRGB decoding's 0.216.
+        let want = Vec3::from(texel.map(|c| f32::from(c) / 255.0));
+        assert!(close(map.image.texels()[0], want, 1e-6), "{:?}", map.image.texels());
+        assert_eq!(map.scale, 1.0);
+        // Any material kind takes one.
+        std::fs::write(&main, "Material \"conductor\" \"string normalmap\" \"textures/n.png\"\n").unwrap();
+        assert!(load_pbrt(&main).unwrap().builder.materials().last().unwrap().normal_map.is_some());
+        // A missing file: an error at the statement.
+        std::fs::write(
+            &main,
+            "WorldBegin\nMaterial \"diffuse\" \"string normalmap\" \"textures/none.png\"\n",
+        )
+        .unwrap();
+        let e = load_pbrt(&main).unwrap_err().to_string();
+        assert!(e.contains("main.pbrt:2:1") && e.contains("normalmap") && e.contains("none.png"), "{e}");
+        std::fs::remove_dir_all(&root).unwrap();
     }
 
     #[test]

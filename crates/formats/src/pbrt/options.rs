@@ -241,7 +241,7 @@ mod tests {
             noisy.iter().any(|w| w.starts_with("t.pbrt:2:") && w.contains("Sampler \"zsobol\"")),
             "{noisy:?}"
         );
-        let text = "WorldBegin\nMaterial \"diffuse\" \"texture displacement\" \"bumps\" \"string normalmap\" \"n.png\"\nShape \"sphere\"\n";
+        let text = "WorldBegin\nMaterial \"diffuse\" \"texture displacement\" \"bumps\"\nShape \"sphere\"\n";
         let w: Vec<String> = parse_pbrt(text, Path::new("t.pbrt"))
             .unwrap()
             .warnings
@@ -249,7 +249,6 @@ mod tests {
             .iter()
             .map(ToString::to_string)
             .collect();
-        assert!(w.iter().any(|w| w.contains("\"normalmap\" (normal mapping) is not applied")), "{w:?}");
         // A displacement texture that was never made: warned, and no bump.
         assert!(w.iter().any(|w| w.contains("no texture named \"bumps\"")), "{w:?}");
     }

@@ -133,6 +133,7 @@ impl Reader {
                     positions: s.positions,
                     normals: s.normals,
                     colours: Vec::new(),
+                    tangents: Vec::new(),
                     indices: s.indices,
                     uvs: Vec::new(),
                     materials: vec![self.attrs.material],
@@ -229,6 +230,7 @@ impl Reader {
             normals,
             uvs,
             colours: Vec::new(),
+            tangents: Vec::new(),
             indices,
             materials: vec![self.attrs.material],
         })

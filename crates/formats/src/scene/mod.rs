@@ -449,6 +449,7 @@ impl Loader<'_> {
             mix: None,
             roughness: None,
             bump,
+            normal_map: None,
         })
     }
 
