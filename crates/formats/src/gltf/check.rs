@@ -322,6 +322,12 @@ pub fn check_layout(doc: &Value) -> Result<(), String> {
                 &|ct, ty| ct == 5126 && ty == "VEC3",
                 "float VEC3",
             )?;
+            expect(
+                "attributes.TANGENT",
+                attrs.and_then(|a| a.get("TANGENT")),
+                &|ct, ty| ct == 5126 && ty == "VEC4",
+                "float VEC4",
+            )?;
             for (name, a) in attrs.and_then(Value::as_object).into_iter().flatten() {
                 if name.starts_with("COLOR_") {
                     expect(

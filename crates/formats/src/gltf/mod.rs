@@ -2,7 +2,8 @@
 //! the `gltf` crate: the node hierarchy, triangle meshes, perspective and orthographic
 //! cameras, `KHR_lights_punctual`, and metallic-roughness materials with
 //! `KHR_materials_transmission`, `KHR_materials_ior`, `KHR_materials_emissive_strength`
-//! and `KHR_texture_transform`, and `COLOR_0` vertex colours. A mesh that several nodes
+//! and `KHR_texture_transform`, normal textures (with `TANGENT`), and `COLOR_0` vertex
+//! colours. A mesh that several nodes
 //! place becomes instances of one object.
 
 mod check;
@@ -12,13 +13,13 @@ mod texcoord;
 use crate::error::{FormatError, Warnings};
 use crate::image_io::srgb_to_linear;
 use crate::loaded::LoadedScene;
-use glam::{Mat4, Vec2, Vec3};
+use glam::{Mat4, Vec2, Vec3, Vec4};
 use std::path::Path;
 use std::sync::Arc;
 use whitted_geom::Aabb;
 use whitted_render::{
     AlphaMask, Camera, Dielectric, Image, Light, Material, MaterialId, Mesh, MetalRough, MirrorFresnel,
-    Projection, PrototypeId, SceneBuilder, Texture,
+    NormalMap, Projection, PrototypeId, SceneBuilder, Texture,
 };
 
 /// The most vertices or indices a glTF primitive may have: checked before reading, as
@@ -106,11 +107,20 @@ pub fn parse_gltf(bytes: &[u8], path: &Path) -> Result<LoadedScene, FormatError>
 
     // Materials, by glTF index; the default material last.
     let textures: Vec<Option<Arc<Image>>> = images.iter().map(image_of).collect();
+    // Normal textures are linear (glTF 2.0 spec, §3.9.3): decoded apart, only those used.
+    let normal_sources: Vec<usize> =
+        doc.materials().filter_map(|m| m.normal_texture().map(|n| n.texture().source().index())).collect();
+    let normal_images: Vec<Option<Arc<Image>>> = images
+        .iter()
+        .enumerate()
+        .map(|(i, d)| if normal_sources.contains(&i) { decode(d, false) } else { None })
+        .collect();
     let alphas: Vec<Option<Arc<Image>>> = images.iter().map(alpha_of).collect();
     let mut materials: Vec<MaterialId> = Vec::new();
     for m in doc.materials() {
         let mut mat = material(&m, &textures, &mut warnings, path);
         mat.alpha_mask = alpha_mask(&m, &alphas);
+        mat.normal_map = normal_map(&m, &normal_images, &mut warnings, path);
         mat.validate().map_err(|e| bad(path, e.to_string()))?;
         materials.push(b.add_material(mat));
     }
@@ -354,6 +364,12 @@ impl Nodes<'_> {
 
 /// A texture image as linear RGB (the base colour is sRGB-encoded in glTF).
 fn image_of(data: &gltf::image::Data) -> Option<Arc<Image>> {
+    decode(data, true)
+}
+
+/// A texture image's RGB over 255, sRGB-decoded if `srgb` (colours), else as it is (data:
+/// normal textures).
+fn decode(data: &gltf::image::Data, srgb: bool) -> Option<Arc<Image>> {
     use gltf::image::Format;
     let (w, h) = (data.width, data.height);
     let n = w as usize * h as usize;
@@ -368,7 +384,7 @@ fn image_of(data: &gltf::image::Data) -> Option<Arc<Image>> {
         Format::R8 if px.len() >= n => px.iter().map(|&c| Vec3::splat(f32::from(c) / 255.0)).collect(),
         _ => return None,
     };
-    let texels = texels.into_iter().take(n).map(|c| c.map(srgb_to_linear)).collect();
+    let texels = texels.into_iter().take(n).map(|c| if srgb { c.map(srgb_to_linear) } else { c }).collect();
     Image::new(w, h, texels).map(Arc::new)
 }
 
@@ -428,12 +444,9 @@ fn material(
         Some(image) => Texture::Image { image, tint: base, scale: Vec2::ONE },
         None => Texture::Constant(base),
     };
-    if pbr.metallic_roughness_texture().is_some()
-        || m.normal_texture().is_some()
-        || m.occlusion_texture().is_some()
-    {
+    if pbr.metallic_roughness_texture().is_some() || m.occlusion_texture().is_some() {
         warnings.push(format!(
-            "{}: material \"{name}\": metallic-roughness, normal and occlusion textures are not used",
+            "{}: material \"{name}\": metallic-roughness and occlusion textures are not used",
             path.display()
         ));
     }
@@ -481,6 +494,33 @@ fn material(
     }
 }
 
+/// `normalTexture` as a tangent-space normal map (glTF 2.0 spec, §3.9.3): its linear
+/// image, `scale` on x and y, and its coordinates from those the primitives read (the
+/// base colour texture's, see `texcoord.rs`), through its own `KHR_texture_transform`.
+/// The primitives hold one coordinate set: a normal texture on another set than the base
+/// colour's reads the base colour's, with a warning.
+fn normal_map(
+    m: &gltf::Material<'_>,
+    images: &[Option<Arc<Image>>],
+    warnings: &mut Warnings,
+    path: &Path,
+) -> Option<NormalMap> {
+    let n = m.normal_texture()?;
+    let image = images.get(n.texture().source().index()).cloned().flatten()?;
+    let (own, mesh) = (texcoord::UvMap::of_normal(&n), texcoord::UvMap::of(m));
+    if own.set != mesh.set {
+        let name =
+            m.name().map_or_else(|| format!("glTF material {}", m.index().unwrap_or(0)), str::to_owned);
+        warnings.push(format!(
+            "{}: material \"{name}\": the normal texture's TEXCOORD_{} is not read; it uses the base colour's TEXCOORD_{}",
+            path.display(),
+            own.set,
+            mesh.set
+        ));
+    }
+    Some(NormalMap { image, scale: finite_or(n.scale(), 1.0), uv_from_surface: own.relative_to(&mesh) })
+}
+
 /// `x`, or `default` if it is not finite.
 fn finite_or(x: f32, default: f32) -> f32 {
     if x.is_finite() { x } else { default }
@@ -513,14 +553,16 @@ fn primitive(
         .read_tex_coords(uv_map.set)
         .map(|t| t.into_f32().map(|uv| uv_map.apply(uv)).collect())
         .unwrap_or_default();
+    // TANGENT: xyz a unit tangent, w = ±1 the bitangent's sign (glTF 2.0 spec, §3.7.2.1).
+    let tangents: Vec<Vec4> = reader.read_tangents().map(|t| t.map(Vec4::from).collect()).unwrap_or_default();
     // COLOR_0 multiplies the base colour (glTF 2.0 spec, §3.7.2 and §3.9.2); alpha is not used.
     let colours: Vec<Vec3> =
         reader.read_colors(0).map(|c| c.into_rgb_f32().map(Vec3::from).collect()).unwrap_or_default();
-    if [normals.len(), uvs.len(), colours.len()].iter().any(|&k| k != 0 && k != n) {
+    if [normals.len(), uvs.len(), colours.len(), tangents.len()].iter().any(|&k| k != 0 && k != n) {
         return Err(bad(
             path,
             format!(
-                "a primitive's NORMAL, TEXCOORD_{} or COLOR_0 count differs from its POSITION count",
+                "a primitive's NORMAL, TEXCOORD_{}, COLOR_0 or TANGENT count differs from its POSITION count",
                 uv_map.set
             ),
         ));
@@ -536,8 +578,7 @@ fn primitive(
         return Err(bad(path, format!("index {i} is out of range (the primitive has {n} vertices)")));
     }
     let indices = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    let mut mesh =
-        Mesh { positions, normals, uvs, colours, tangents: Vec::new(), indices, materials: vec![material] };
+    let mut mesh = Mesh { positions, normals, uvs, colours, tangents, indices, materials: vec![material] };
     if mesh.normals.is_empty() {
         mesh.compute_vertex_normals();
     }

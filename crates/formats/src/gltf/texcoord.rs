@@ -1,9 +1,11 @@
-//! Which texture coordinates a material's base colour texture reads: its `texCoord` set
-//! and its `KHR_texture_transform`, applied to a primitive's coordinates as they are read.
+//! Which texture coordinates a material's textures read: the base colour texture's
+//! `texCoord` set and `KHR_texture_transform` (or, without one, the normal texture's),
+//! applied to a primitive's coordinates as they are read; and the normal texture's map
+//! from those coordinates to its own.
 
-use glam::Vec2;
+use glam::{Affine2, Mat2, Vec2};
 
-/// The coordinate set and affine map of a base colour texture (identity on set 0 without).
+/// The coordinate set and affine map of a texture (identity on set 0 without).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct UvMap {
     /// The `TEXCOORD_n` set read.
@@ -20,16 +22,64 @@ impl Default for UvMap {
 }
 
 impl UvMap {
-    /// The map of `m`'s base colour texture, if it has one.
+    /// The map a primitive of material `m` reads its coordinates through: its base colour
+    /// texture's, else its normal texture's, else the identity on set 0.
     pub(crate) fn of(m: &gltf::Material<'_>) -> Self {
-        let Some(info) = m.pbr_metallic_roughness().base_color_texture() else { return Self::default() };
-        let mut map = Self { set: info.tex_coord(), ..Self::default() };
-        if let Some(t) = info.texture_transform() {
-            map = Self::transform(t.offset(), t.rotation(), t.scale());
-            // The extension's texCoord overrides the texture's (KHR_texture_transform).
-            map.set = t.tex_coord().unwrap_or(info.tex_coord());
+        match m.pbr_metallic_roughness().base_color_texture() {
+            Some(info) => {
+                let mut map = Self { set: info.tex_coord(), ..Self::default() };
+                if let Some(t) = info.texture_transform() {
+                    map = Self::transform(t.offset(), t.rotation(), t.scale());
+                    // The extension's texCoord overrides the texture's (KHR_texture_transform).
+                    map.set = t.tex_coord().unwrap_or(info.tex_coord());
+                }
+                map
+            }
+            None => m.normal_texture().map_or_else(Self::default, |n| Self::of_normal(&n)),
         }
+    }
+
+    /// The map of a normal texture: its `texCoord` and its `KHR_texture_transform` (read
+    /// from the extension's JSON: the `gltf` crate offers the transform of texture infos
+    /// only); members that are missing or not numbers are the identity's.
+    pub(crate) fn of_normal(n: &gltf::material::NormalTexture<'_>) -> Self {
+        let Some(t) = n.extension_value("KHR_texture_transform") else {
+            return Self { set: n.tex_coord(), ..Self::default() };
+        };
+        let num = |v: Option<&serde_json::Value>, d: f32| {
+            v.and_then(serde_json::Value::as_f64).map_or(d, |x| x as f32)
+        };
+        let pair = |key: &str, d: f32| {
+            let v = t.get(key);
+            [num(v.and_then(|v| v.get(0)), d), num(v.and_then(|v| v.get(1)), d)]
+        };
+        let mut map = Self::transform(pair("offset", 0.0), num(t.get("rotation"), 0.0), pair("scale", 1.0));
+        map.set = t
+            .get("texCoord")
+            .and_then(serde_json::Value::as_u64)
+            .and_then(|s| u32::try_from(s).ok())
+            .unwrap_or(n.tex_coord());
         map
+    }
+
+    /// The map as an affine map of glTF's uv.
+    fn affine(&self) -> Affine2 {
+        let (a, b) = (self.row_u, self.row_v);
+        Affine2::from_cols(Vec2::new(a[0], b[0]), Vec2::new(a[1], b[1]), Vec2::new(a[2], b[2]))
+    }
+
+    /// `self`'s coordinates from those `mesh` gave a primitive, both as whitted's (v
+    /// flipped): F·A_self·A_mesh⁻¹·F with F(u, v) = (u, 1 − v). The identity where the
+    /// two maps are equal or `mesh`'s has no inverse.
+    pub(crate) fn relative_to(&self, mesh: &Self) -> Affine2 {
+        let (a, m) = (self.affine(), mesh.affine());
+        let det = m.matrix2.determinant();
+        if a == m || det.is_nan() || det.abs() <= 1e-12 {
+            return Affine2::IDENTITY;
+        }
+        let flip =
+            Affine2::from_mat2_translation(Mat2::from_diagonal(Vec2::new(1.0, -1.0)), Vec2::new(0.0, 1.0));
+        flip * a * m.inverse() * flip
     }
 
     /// uv' = T·R·S·uv (KHR_texture_transform, "Overview": T the offset, R the rotation
@@ -70,5 +120,17 @@ mod tests {
         let p = turn.apply([1.0, 0.0]);
         assert!((p - Vec2::new(0.0, 2.0)).length() < 1e-6, "{p}");
         assert_eq!(UvMap::transform([f32::NAN, 0.0], f32::INFINITY, [1.0, f32::NAN]), UvMap::default());
+    }
+
+    #[test]
+    fn a_normal_textures_coordinates_follow_from_the_meshs() {
+        let mesh = UvMap::transform([0.5, 0.25], 0.3, [2.0, 3.0]);
+        let normal = UvMap::transform([0.1, 0.0], -0.7, [0.5, 1.5]);
+        let rel = normal.relative_to(&mesh);
+        for g in [[0.2, 0.3], [0.9, -0.4], [1.5, 0.75]] {
+            let via = rel.transform_point2(mesh.apply(g));
+            assert!((via - normal.apply(g)).length() < 1e-5, "{via} against {}", normal.apply(g));
+        }
+        assert_eq!(mesh.relative_to(&mesh), Affine2::IDENTITY);
     }
 }

@@ -1,0 +1,176 @@
+//! glTF `normalTexture` on a small synthetic file: a square facing the camera, its
+//! texture upright (glTF's v down the image), lit by one directional light, and a one-texel
+//! PNG normal map, embedded. A tilt toward the light brightens the square and one away from
+//! it darkens it, with +x the image's right and +y its top (glTF 2.0 spec, §3.9.3: the
+//! OpenGL convention); `scale` scales the tilt; a `TANGENT` attribute turns the frame; the
+//! normal texture's own `KHR_texture_transform` turns it too; the image is read linear.
+#![allow(clippy::unwrap_used, reason = "a test fails by panicking")]
+
+use glam::Vec3;
+use std::path::Path;
+use whitted_accel::{AccelKind, BuildParams};
+use whitted_formats::gltf::parse_gltf;
+mod common;
+use common::base64;
+use whitted_render::{RenderOptions, SceneBuilder, render};
+
+/// A 1×1 PNG of the unit normal `n` as 8-bit RGB, (n + 1)/2 · 255 rounded.
+fn normal_png(n: Vec3) -> Vec<u8> {
+    let c = ((n.normalize() + Vec3::ONE) * 0.5 * 255.0).round();
+    let img = image::RgbImage::from_raw(1, 1, vec![c.x as u8, c.y as u8, c.z as u8]).unwrap();
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png).unwrap();
+    out.into_inner()
+}
+
+/// The square |x|, |y| ≤ 1 at z = 0 facing +z, uv upright (glTF: (0, 0) the top left), a
+/// camera at z = 3, a directional light arriving from `to_light`, the material `normal`
+/// (the `normalTexture` JSON, or none) with the normal map of `tilt`, and a `TANGENT` on
+/// every vertex if given.
+fn square(normal: Option<&str>, tilt: Vec3, tangent: Option<[f32; 4]>, to_light: Vec3) -> Vec<u8> {
+    let positions: [[f32; 3]; 4] = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
+    let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+    let mut buf: Vec<u8> = Vec::new();
+    positions.iter().flatten().for_each(|x| buf.extend(x.to_le_bytes()));
+    [[0.0f32, 0.0, 1.0]; 4].iter().flatten().for_each(|x| buf.extend(x.to_le_bytes()));
+    uvs.iter().flatten().for_each(|x| buf.extend(x.to_le_bytes()));
+    [0u16, 1, 2, 0, 2, 3].iter().for_each(|i| buf.extend(i.to_le_bytes()));
+    buf.extend([0, 0]);
+    let mut attributes = r#""POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2"#.to_owned();
+    let mut views = r#"{"buffer": 0, "byteOffset": 0, "byteLength": 48},
+        {"buffer": 0, "byteOffset": 48, "byteLength": 48},
+        {"buffer": 0, "byteOffset": 96, "byteLength": 32},
+        {"buffer": 0, "byteOffset": 128, "byteLength": 12}"#
+        .to_owned();
+    let mut accessors = r#"{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+            "min": [-1, -1, 0], "max": [1, 1, 0]},
+        {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"},
+        {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+        {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}"#
+        .to_owned();
+    if let Some(t) = tangent {
+        let offset = buf.len();
+        [t; 4].iter().flatten().for_each(|x| buf.extend(x.to_le_bytes()));
+        attributes += r#", "TANGENT": 4"#;
+        views += &format!(r#", {{"buffer": 0, "byteOffset": {offset}, "byteLength": 64}}"#);
+        accessors += r#", {"bufferView": 4, "componentType": 5126, "count": 4, "type": "VEC4"}"#;
+    }
+    let normal = normal.map_or(String::new(), |n| format!(r#", "normalTexture": {n}"#));
+    // The light's node turns −z (the light's direction) to −to_light: a rotation of +z
+    // onto to_light, about their cross product.
+    let l = to_light.normalize();
+    let axis = Vec3::Z.cross(l).normalize_or(Vec3::Y);
+    let q = glam::Quat::from_axis_angle(axis, Vec3::Z.dot(l).clamp(-1.0, 1.0).acos());
+    format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0, 1, 2]}}],
+        "extensionsUsed": ["KHR_lights_punctual"],
+        "extensions": {{"KHR_lights_punctual": {{"lights": [{{"type": "directional", "intensity": 3}}]}}}},
+        "nodes": [{{"mesh": 0}}, {{"camera": 0, "translation": [0, 0, 3]}},
+            {{"rotation": [{}, {}, {}, {}], "extensions": {{"KHR_lights_punctual": {{"light": 0}}}}}}],
+        "cameras": [{{"type": "perspective", "perspective": {{"yfov": 0.5, "aspectRatio": 1.0, "znear": 0.1}}}}],
+        "meshes": [{{"primitives": [{{"attributes": {{{attributes}}}, "indices": 3, "material": 0}}]}}],
+        "materials": [{{"pbrMetallicRoughness": {{"metallicFactor": 0, "roughnessFactor": 1}}{normal}}}],
+        "textures": [{{"source": 0}}],
+        "images": [{{"uri": "data:image/png;base64,{}"}}],
+        "accessors": [{accessors}], "bufferViews": [{views}],
+        "buffers": [{{"byteLength": {}, "uri": "data:application/octet-stream;base64,{}"}}]}}"#,
+        q.x,
+        q.y,
+        q.z,
+        q.w,
+        base64(&normal_png(tilt)),
+        buf.len(),
+        base64(&buf)
+    )
+    .into_bytes()
+}
+
+/// The mean of the middle 8×8 pixels (all on the square) of a 16×16 render.
+fn brightness(doc: &[u8]) -> f32 {
+    let mut b: SceneBuilder = parse_gltf(doc, Path::new("n.gltf")).unwrap().builder;
+    b.film.width = 16;
+    b.film.height = 16;
+    b.film.samples_per_pixel = 1;
+    let scene = b.build().unwrap();
+    let accel = scene.build_accel(AccelKind::Bvh, &BuildParams::default());
+    let film = render(&scene, accel.as_ref(), &RenderOptions::default(), &|_| {}).unwrap().0;
+    let mut sum = 0.0;
+    for y in 4..12 {
+        for x in 4..12 {
+            sum += film.pixel(x, y).x;
+        }
+    }
+    sum / 64.0
+}
+
+const RIGHT: Vec3 = Vec3::new(0.6, 0.0, 0.8);
+const UP: Vec3 = Vec3::new(0.0, 0.6, 0.8);
+const MAP: &str = r#"{"index": 0}"#;
+
+fn from(x: f32, y: f32) -> Vec3 {
+    Vec3::new(x, y, 1.0)
+}
+
+#[test]
+fn a_normal_texture_tilts_toward_the_images_right_and_top() {
+    for (light, tilt) in [(from(1.0, 0.0), RIGHT), (from(0.0, 1.0), UP)] {
+        let flat = brightness(&square(None, tilt, None, light));
+        let toward = brightness(&square(Some(MAP), tilt, None, light));
+        let away = brightness(&square(Some(MAP), tilt, None, -light + 2.0 * Vec3::Z));
+        let flat_away = brightness(&square(None, tilt, None, -light + 2.0 * Vec3::Z));
+        assert!(toward > 1.1 * flat, "{tilt} lit from {light}: {toward} against flat {flat}");
+        assert!(away < 0.9 * flat_away, "{tilt} lit from the other side: {away} against flat {flat_away}");
+    }
+}
+
+#[test]
+fn scale_multiplies_the_tilt() {
+    let light = from(1.0, 0.0);
+    let flat = brightness(&square(None, RIGHT, None, light));
+    let full = brightness(&square(Some(MAP), RIGHT, None, light));
+    let half = brightness(&square(Some(r#"{"index": 0, "scale": 0.5}"#), RIGHT, None, light));
+    let none = brightness(&square(Some(r#"{"index": 0, "scale": 0}"#), RIGHT, None, light));
+    assert!((none - flat).abs() < 1e-4 * flat, "{none} against {flat}");
+    assert!(flat < half && half < full, "{flat} < {half} < {full}");
+}
+
+#[test]
+fn tangents_and_the_normal_textures_transform_turn_the_frame() {
+    // A tangent along +y (w = 1): the map's x points up, B = n × t = −x.
+    let up = from(0.0, 1.0);
+    let flat = brightness(&square(None, RIGHT, None, up));
+    let turned = brightness(&square(Some(MAP), RIGHT, Some([0.0, 1.0, 0.0, 1.0]), up));
+    assert!(turned > 1.1 * flat, "{turned} against {flat}");
+    let left = from(-1.0, 0.0);
+    let flat_left = brightness(&square(None, UP, None, left));
+    let green = brightness(&square(Some(MAP), UP, Some([0.0, 1.0, 0.0, 1.0]), left));
+    assert!(green > 1.1 * flat_left, "{green} against {flat_left}");
+    // w = −1 flips the bitangent: the map's y points right.
+    let right = from(1.0, 0.0);
+    let flipped = brightness(&square(Some(MAP), UP, Some([0.0, 1.0, 0.0, -1.0]), right));
+    assert!(flipped > 1.1 * brightness(&square(None, UP, None, right)), "{flipped}");
+    // A quarter turn of the normal texture's coordinates (u' = v, v' = −u): its u runs
+    // down the square, so its x tilt faces −y.
+    let turn = r#"{"index": 0, "extensions": {"KHR_texture_transform": {"rotation": 1.5707964}}}"#;
+    let down = from(0.0, -1.0);
+    let rotated = brightness(&square(Some(turn), RIGHT, None, down));
+    assert!(rotated > 1.1 * brightness(&square(None, RIGHT, None, down)), "{rotated}");
+}
+
+#[test]
+fn the_normal_texture_is_read_linear_and_a_bad_tangent_accessor_is_an_error() {
+    let doc = square(Some(r#"{"index": 0, "scale": 0.75}"#), RIGHT, None, from(1.0, 0.0));
+    let loaded = parse_gltf(&doc, Path::new("n.gltf")).unwrap();
+    assert!(loaded.warnings.0.is_empty(), "{:?}", loaded.warnings.0);
+    let map = loaded.builder.materials()[0].normal_map.as_ref().unwrap();
+    assert_eq!(map.scale, 0.75);
+    // (0.6, 0, 0.8) → bytes 204, 128, 230: over 255, without sRGB decoding.
+    let want = Vec3::new(204.0, 128.0, 230.0) / 255.0;
+    assert!((map.image.texels()[0] - want).abs().max_element() < 1e-6, "{:?}", map.image.texels());
+    // A TANGENT that is not a float VEC4.
+    let doc =
+        String::from_utf8(square(Some(MAP), RIGHT, Some([1.0, 0.0, 0.0, 1.0]), from(1.0, 0.0))).unwrap();
+    let bad = doc.replace(r#""count": 4, "type": "VEC4""#, r#""count": 4, "type": "VEC3""#);
+    let e = parse_gltf(bad.as_bytes(), Path::new("n.gltf")).err().unwrap().to_string();
+    assert!(e.contains("TANGENT"), "{e}");
+}
