@@ -67,7 +67,7 @@ pub use material::{
 };
 pub use mesh::Mesh;
 pub use metal_rough::MetalRough;
-pub use normal_map::NormalMap;
+pub use normal_map::{Bitangent, NormalMap};
 pub use scene::{Overrides, PrototypeId, RenderSettings, Scene, SceneBuilder, SurfaceInteraction};
 pub use texture::{CheckerSpace, Image, Texture};
 pub use tiles::{RenderOptions, RenderStats, render, render_pixels, render_tiles};

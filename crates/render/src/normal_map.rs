@@ -6,14 +6,26 @@
 //! ed., §10.5.3 "Normal Mapping", `NormalMap()` in `src/pbrt/materials.h`; glTF 2.0
 //! §3.9.3 `normalTexture`, whose `scale` multiplies x and y). T is ∂p/∂u (of the map's
 //! coordinates) made perpendicular to the shading normal N, or a mesh's own tangent
-//! (glTF `TANGENT`); B = ±N × T, the sign the handedness of the uv mapping (+1 where
-//! N × ∂p/∂u points along ∂p/∂v, as MikkTSpace's bitangent sign, so mirrored uv keep
-//! their bumps' direction) or a mesh tangent's w (glTF §3.7.2.1).
+//! (glTF `TANGENT`); B = N × T for pbrt (`Frame::FromXZ`), or for glTF ±N × T: a mesh
+//! tangent's w (glTF §3.7.2.1), else the handedness of the uv mapping (+1 where
+//! N × ∂p/∂u points along ∂p/∂v, MikkTSpace's bitangent sign, so mirrored uv keep their
+//! bumps' direction).
 
 use crate::surface::SurfaceInteraction;
 use crate::texture::Image;
 use glam::{Affine2, Vec2, Vec3};
 use std::sync::Arc;
+
+/// How a normal map's bitangent follows from the normal N and the tangent T.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Bitangent {
+    /// B = N × T always (pbrt-v4's `NormalMap()`, whose frame is `Frame::FromXZ(T, N)`).
+    #[default]
+    NormalCrossTangent,
+    /// B = ±N × T, the sign a mesh tangent's w, else the handedness of the uv mapping
+    /// (glTF, MikkTSpace): −1 where uv are mirrored.
+    Handed,
+}
 
 /// A tangent-space normal map (pbrt-v4's `normalmap`, glTF's `normalTexture`).
 #[derive(Clone, Debug, PartialEq)]
@@ -25,13 +37,20 @@ pub struct NormalMap {
     /// The map's coordinates from the surface's uv (identity, or the difference between
     /// a glTF normal texture's `KHR_texture_transform` and the mesh's uv's).
     pub uv_from_surface: Affine2,
+    /// The bitangent's rule.
+    pub bitangent: Bitangent,
 }
 
 impl NormalMap {
-    /// A map read at the surface's own uv, with `scale` 1.
+    /// A map read at the surface's own uv, with `scale` 1 and pbrt's bitangent.
     #[must_use]
     pub fn new(image: Arc<Image>) -> Self {
-        Self { image, scale: 1.0, uv_from_surface: Affine2::IDENTITY }
+        Self {
+            image,
+            scale: 1.0,
+            uv_from_surface: Affine2::IDENTITY,
+            bitangent: Bitangent::NormalCrossTangent,
+        }
     }
 
     /// The tangent-space normal (not normalised) at surface coordinates `uv`:

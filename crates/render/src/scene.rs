@@ -10,7 +10,7 @@ use crate::instance::{Instance, Instances, Prototype, TwoLevel};
 use crate::light::{Light, PreparedLight};
 use crate::material::{Material, MaterialId};
 use crate::mesh::Mesh;
-use crate::normal_map::NormalMap;
+use crate::normal_map::{Bitangent, NormalMap};
 use crate::surface::MeshSet;
 
 /// The deepest chain of mixes of mixes that [`Scene::shading_material`] follows.
@@ -356,8 +356,13 @@ impl Scene {
 
     /// The tangent and bitangent sign of normal map `map` at `si` (the hit `hit`): the
     /// mesh's own (glTF `TANGENT`) where it has them, else ∂p/∂u of the map's coordinates
-    /// and the handedness of the uv mapping at the shading normal (see `normal_map.rs`).
+    /// and, for a [`Bitangent::Handed`] map, the handedness of the uv mapping at the
+    /// shading normal (see `normal_map.rs`); a pbrt map's sign is always +1.
     fn tangent(&self, map: &NormalMap, hit: &Hit, si: &SurfaceInteraction) -> (Vec3, f32) {
+        if map.bitangent == Bitangent::NormalCrossTangent {
+            let [dpdu, _] = map.map_derivatives(self.derivatives(hit, si));
+            return (dpdu, 1.0);
+        }
         let nt = self.prims.triangle_count() as u32;
         let own = if let Some((k, local)) = self.instance_of(hit.prim) {
             self.instances.tangent(k, local, hit.u, hit.v)

@@ -10,12 +10,18 @@ use std::sync::Arc;
 use whitted_accel::{AccelKind, BuildParams};
 use whitted_geom::Vec3;
 use whitted_render::{
-    Camera, Image, Light, Material, Mesh, NormalMap, Projection, RenderOptions, Scene, SceneBuilder, render,
+    Bitangent, Camera, Image, Light, Material, Mesh, NormalMap, Projection, RenderOptions, Scene,
+    SceneBuilder, render,
 };
 
-/// A one-texel map of the unit normal `n` (RGB = (n + 1)/2).
+/// A one-texel map of the unit normal `n` (RGB = (n + 1)/2), with pbrt's bitangent.
 fn constant_map(n: Vec3) -> NormalMap {
     NormalMap::new(Arc::new(Image::new(1, 1, vec![(n.normalize() + Vec3::ONE) * 0.5]).unwrap()))
+}
+
+/// The same with glTF's bitangent (a mesh tangent's sign, else the uv's handedness).
+fn handed(n: Vec3) -> NormalMap {
+    NormalMap { bitangent: Bitangent::Handed, ..constant_map(n) }
 }
 
 /// Toward the light.
@@ -83,20 +89,23 @@ fn mirrored_uv_and_mesh_tangents_set_the_frame() {
     let flat = radiance(plane(None, false, Vec::new(), to_light()));
     let expect = |n: Vec3| flat * n.dot(to_light()) / to_light().z;
     // u runs along −x: T = −x, and the bitangent stays +y (the handedness is −1).
-    let got = radiance(plane(Some(constant_map(tilt)), true, Vec::new(), to_light()));
+    let got = radiance(plane(Some(handed(tilt)), true, Vec::new(), to_light()));
     assert!((got - expect(Vec3::new(-0.6, 0.0, 0.8))).abs() < 1e-3 * flat, "{got}");
     let up = Vec3::new(0.0, 0.6, 0.8);
-    let got = radiance(plane(Some(constant_map(up)), true, Vec::new(), to_light()));
+    let got = radiance(plane(Some(handed(up)), true, Vec::new(), to_light()));
     assert!((got - expect(up)).abs() < 1e-3 * flat, "{got}");
+    // pbrt's bitangent is N × T = −y there: the map's y turns over.
+    let got = radiance(plane(Some(constant_map(up)), true, Vec::new(), to_light()));
+    assert!((got - expect(Vec3::new(0.0, -0.6, 0.8))).abs() < 1e-3 * flat, "{got}");
     // A mesh tangent along y (w = 1): B = z × y = −x.
     let tangents = vec![Vec4::new(0.0, 1.0, 0.0, 1.0); 4];
-    let got = radiance(plane(Some(constant_map(tilt)), false, tangents.clone(), to_light()));
+    let got = radiance(plane(Some(handed(tilt)), false, tangents.clone(), to_light()));
     assert!((got - expect(Vec3::new(0.0, 0.6, 0.8))).abs() < 1e-3 * flat, "{got}");
-    let got = radiance(plane(Some(constant_map(up)), false, tangents, to_light()));
+    let got = radiance(plane(Some(handed(up)), false, tangents, to_light()));
     assert!((got - expect(Vec3::new(-0.6, 0.0, 0.8))).abs() < 1e-3 * flat, "{got}");
     // w = −1 flips the bitangent.
     let flipped = vec![Vec4::new(0.0, 1.0, 0.0, -1.0); 4];
-    let got = radiance(plane(Some(constant_map(up)), false, flipped, to_light()));
+    let got = radiance(plane(Some(handed(up)), false, flipped, to_light()));
     assert!((got - expect(Vec3::new(0.6, 0.0, 0.8))).abs() < 1e-3 * flat, "{got}");
 }
 
@@ -143,8 +152,7 @@ fn shadow_rays_leave_along_the_geometric_normal() {
 
 #[test]
 fn instances_under_a_mirror_agree_with_their_flattened_copies_and_threads_do_not_matter() {
-    let map = constant_map(Vec3::new(0.5, 0.3, 0.81));
-    let scene = |flatten: bool, tangents: Vec<Vec4>| {
+    let scene = |flatten: bool, tangents: Vec<Vec4>, map: NormalMap| {
         let mut b = plane(None, false, Vec::new(), to_light());
         b.film.width = 16;
         b.film.height = 16;
@@ -162,15 +170,19 @@ fn instances_under_a_mirror_agree_with_their_flattened_copies_and_threads_do_not
         b.add_instance(object, t).unwrap();
         b.build().unwrap()
     };
-    for tangents in [Vec::new(), vec![Vec4::new(1.0, 0.2, 0.0, 1.0).normalize(); 4]] {
-        let a = pixels(&scene(false, tangents.clone()));
-        let b = pixels(&scene(true, tangents));
+    let n = Vec3::new(0.5, 0.3, 0.81);
+    let tangent = Vec4::new(1.0, 0.2, 0.0, 1.0).normalize();
+    for (tangents, map) in
+        [(Vec::new(), constant_map(n)), (Vec::new(), handed(n)), (vec![tangent; 4], handed(n))]
+    {
+        let a = pixels(&scene(false, tangents.clone(), map.clone()));
+        let b = pixels(&scene(true, tangents, map.clone()));
         for (p, q) in a.iter().zip(&b) {
             assert!((*p - *q).abs().max_element() < 1e-4, "{p} against {q}");
         }
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
         let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
-        let s = scene(false, Vec::new());
+        let s = scene(false, Vec::new(), map);
         assert_eq!(one.install(|| pixels(&s)), two.install(|| pixels(&s)));
     }
 }

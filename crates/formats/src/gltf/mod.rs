@@ -18,8 +18,8 @@ use std::path::Path;
 use std::sync::Arc;
 use whitted_geom::Aabb;
 use whitted_render::{
-    AlphaMask, Camera, Dielectric, Image, Light, Material, MaterialId, Mesh, MetalRough, MirrorFresnel,
-    NormalMap, Projection, PrototypeId, SceneBuilder, Texture,
+    AlphaMask, Bitangent, Camera, Dielectric, Image, Light, Material, MaterialId, Mesh, MetalRough,
+    MirrorFresnel, NormalMap, Projection, PrototypeId, SceneBuilder, Texture,
 };
 
 /// The most vertices or indices a glTF primitive may have: checked before reading, as
@@ -518,7 +518,12 @@ fn normal_map(
             mesh.set
         ));
     }
-    Some(NormalMap { image, scale: finite_or(n.scale(), 1.0), uv_from_surface: own.relative_to(&mesh) })
+    Some(NormalMap {
+        image,
+        scale: finite_or(n.scale(), 1.0),
+        uv_from_surface: own.relative_to(&mesh),
+        bitangent: Bitangent::Handed,
+    })
 }
 
 /// `x`, or `default` if it is not finite.
