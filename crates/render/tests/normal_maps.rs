@@ -2,7 +2,9 @@
 //! map's tilted normal changes the pixel by the ratio of the cosines (Lambert's law) in
 //! the frame of ∂p/∂u, the handedness of the uv or the mesh's own tangents; shadow rays
 //! still leave along the geometric normal; instanced and flattened copies under a
-//! mirroring transform agree; renders are the same on one thread and two.
+//! mirroring transform agree; renders are the same on one thread and two; and a square
+//! normal-mapped with the normals of a dome shades as the dome (a synthetic
+//! NormalTangentTest / NormalTangentMirrorTest: upright, mirrored, with tangents).
 #![allow(clippy::unwrap_used, reason = "a test fails by panicking")]
 
 use glam::{Affine3A, Vec4};
@@ -184,5 +186,124 @@ fn instances_under_a_mirror_agree_with_their_flattened_copies_and_threads_do_not
         let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         let s = scene(false, Vec::new(), map);
         assert_eq!(one.install(|| pixels(&s)), two.install(|| pixels(&s)));
+    }
+}
+
+/// A spherical cap of radius 1.2 over the disc r ≤ 0.8 of the square |x|, |y| ≤ 1 (flat
+/// outside), at height z, and its unit normal.
+fn dome(x: f32, y: f32) -> (f32, Vec3) {
+    let (r, r2) = (1.2f32, x * x + y * y);
+    if r2 >= 0.64 {
+        return (0.0, Vec3::Z);
+    }
+    let z = (r * r - r2).sqrt();
+    (z - (r * r - 0.64).sqrt(), Vec3::new(x, y, z) / r)
+}
+
+/// A `n` × `n` grid over the square, its vertices at `at(x, y)` (position, normal), uv
+/// (x + 1)/2, (y + 1)/2, or mirrored in u.
+fn grid(
+    n: u32,
+    mirrored: bool,
+    at: impl Fn(f32, f32) -> (Vec3, Vec3),
+    mat: whitted_render::MaterialId,
+) -> Mesh {
+    let mut m = Mesh { materials: vec![mat], ..Mesh::default() };
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, y) = (i as f32 / n as f32 * 2.0 - 1.0, j as f32 / n as f32 * 2.0 - 1.0);
+            let (p, normal) = at(x, y);
+            m.positions.push(p);
+            m.normals.push(normal);
+            let u = (x + 1.0) / 2.0;
+            m.uvs.push(glam::Vec2::new(if mirrored { 1.0 - u } else { u }, (y + 1.0) / 2.0));
+        }
+    }
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            m.indices.push([a, a + 1, a + n + 2]);
+            m.indices.push([a, a + n + 2, a + n + 1]);
+        }
+    }
+    m
+}
+
+#[test]
+fn a_normal_mapped_square_shades_as_the_dome_its_map_was_baked_from() {
+    // The map: the dome's normals at 64 × 64 texel centres (row 0 the top, v = 1).
+    let side = 64;
+    let texels = (0..side * side)
+        .map(|k| {
+            let (i, j) = (k % side, k / side);
+            let (x, y) =
+                ((i as f32 + 0.5) / side as f32 * 2.0 - 1.0, 1.0 - (j as f32 + 0.5) / side as f32 * 2.0);
+            (dome(x, y).1 + Vec3::ONE) * 0.5
+        })
+        .collect();
+    let image = Arc::new(Image::new(side, side, texels).unwrap());
+    let light = Vec3::new(-0.2, 0.25, 1.0).normalize();
+    let render_one = |mesh: &dyn Fn(whitted_render::MaterialId) -> Mesh, map: Option<NormalMap>| {
+        let mut b = SceneBuilder::new();
+        b.film.width = 32;
+        b.film.height = 32;
+        b.film.samples_per_pixel = 1;
+        b.settings.ambient = Vec3::ZERO;
+        let mat = b.add_material(Material { normal_map: map, ..Material::matte("m", Vec3::ONE) });
+        b.add_mesh(mesh(mat)).unwrap();
+        b.add_light(Light::Directional { direction: -light, irradiance: Vec3::ONE }).unwrap();
+        let camera = Camera::new(
+            Vec3::new(0.0, 0.0, 5.0),
+            Vec3::ZERO,
+            Vec3::Y,
+            Projection::Orthographic { size: 2.0 },
+        );
+        b.set_camera(camera.unwrap());
+        pixels(&b.build().unwrap())
+    };
+    let real =
+        render_one(&|m| grid(96, false, |x, y| (Vec3::new(x, y, dome(x, y).0), dome(x, y).1), m), None);
+    let flat = |x: f32, y: f32| (Vec3::new(x, y, 0.0), Vec3::Z);
+    let handed = NormalMap { bitangent: Bitangent::Handed, ..NormalMap::new(image.clone()) };
+    // Upright uv, pbrt's and glTF's frames alike; mirrored uv with glTF's (the uv's
+    // handedness, or tangents along −x with w = −1, NormalTangentMirrorTest's case).
+    let mirrored_with_tangents = |m| {
+        let mut g = grid(1, true, flat, m);
+        g.tangents = vec![Vec4::new(-1.0, 0.0, 0.0, -1.0); 4];
+        g
+    };
+    let cases: [(&str, Vec<Vec3>); 4] = [
+        ("upright, pbrt", render_one(&|m| grid(1, false, flat, m), Some(NormalMap::new(image.clone())))),
+        ("upright, glTF", render_one(&|m| grid(1, false, flat, m), Some(handed.clone()))),
+        ("mirrored, glTF", render_one(&|m| grid(1, true, flat, m), Some(handed.clone()))),
+        ("mirrored with tangents", render_one(&|m| mirrored_with_tangents(m), Some(handed.clone()))),
+    ];
+    let inside = |k: usize| {
+        let (x, y) = ((k % 32) as f32 / 16.0 - 1.0 + 1.0 / 32.0, 1.0 - (k / 32) as f32 / 16.0 - 1.0 / 32.0);
+        x * x + y * y < 0.7 * 0.7
+    };
+    for (name, got) in &cases {
+        let (mut diff, mut sum, mut n) = (0.0, 0.0, 0);
+        for k in (0..real.len()).filter(|&k| inside(k)) {
+            diff += (got[k].x - real[k].x).abs();
+            sum += real[k].x;
+            n += 1;
+        }
+        // Bilinear texels against interpolated vertex normals: within 2 % on average.
+        assert!(
+            diff < 0.02 * sum,
+            "{name}: mean difference {} of a mean {}",
+            diff / n as f32,
+            sum / n as f32
+        );
+    }
+    // A flat square, or the mirrored one under pbrt's frame, does not look like the dome.
+    for (name, got) in [
+        ("flat", render_one(&|m| grid(1, false, flat, m), None)),
+        ("mirrored, pbrt", render_one(&|m| grid(1, true, flat, m), Some(NormalMap::new(image.clone())))),
+    ] {
+        let diff: f32 = (0..real.len()).filter(|&k| inside(k)).map(|k| (got[k].x - real[k].x).abs()).sum();
+        let sum: f32 = (0..real.len()).filter(|&k| inside(k)).map(|k| real[k].x).sum();
+        assert!(diff > 0.05 * sum, "{name}: {diff} of {sum}");
     }
 }
