@@ -156,6 +156,14 @@ fn malformed_pbrt_exits_1_with_a_located_message() {
         ("unknown_statement.pbrt", &["unknown_statement.pbrt:2:1", "unknown statement \"Frobnicate\""]),
         ("cycle_a.pbrt", &["Include cycle", "cycle_a.pbrt", "cycle_b.pbrt"]),
         ("missing_ply.pbrt", &["missing_ply.pbrt:2:1", "missing.ply", "file not found"]),
+        (
+            "missing_normalmap.pbrt",
+            &["missing_normalmap.pbrt:2:1", "Material normalmap", "missing.png", "file not found"],
+        ),
+        (
+            "bad_normalmap.pbrt",
+            &["bad_normalmap.pbrt:2:1", "Material normalmap", "not_an_image.png", "cannot decode"],
+        ),
         ("bad_indices.pbrt", &["bad_indices.pbrt:2:1", "index 7 is out of range (the mesh has 3 vertices)"]),
         (
             "huge_resolution.pbrt",

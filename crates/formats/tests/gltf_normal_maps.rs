@@ -167,6 +167,16 @@ fn the_normal_texture_is_read_linear_and_a_bad_tangent_accessor_is_an_error() {
     // (0.6, 0, 0.8) → bytes 204, 128, 230: over 255, without sRGB decoding.
     let want = Vec3::new(204.0, 128.0, 230.0) / 255.0;
     assert!((map.image.texels()[0] - want).abs().max_element() < 1e-6, "{:?}", map.image.texels());
+    // A normal texture on another coordinate set than the base colour's reads the base
+    // colour's, with a warning.
+    let doc = String::from_utf8(square(Some(r#"{"index": 0, "texCoord": 1}"#), RIGHT, None, from(1.0, 0.0)))
+        .unwrap();
+    let doc =
+        doc.replace(r#""metallicFactor": 0,"#, r#""baseColorTexture": {"index": 0}, "metallicFactor": 0,"#);
+    let loaded = parse_gltf(doc.as_bytes(), Path::new("n.gltf")).unwrap();
+    let w: Vec<String> = loaded.warnings.0.iter().map(ToString::to_string).collect();
+    assert!(w.iter().any(|w| w.contains("TEXCOORD_1 is not read")), "{w:?}");
+    assert!(loaded.builder.materials()[0].normal_map.is_some());
     // A TANGENT that is not a float VEC4.
     let doc =
         String::from_utf8(square(Some(MAP), RIGHT, Some([1.0, 0.0, 0.0, 1.0]), from(1.0, 0.0))).unwrap();

@@ -506,11 +506,16 @@ fn normal_map(
     path: &Path,
 ) -> Option<NormalMap> {
     let n = m.normal_texture()?;
-    let image = images.get(n.texture().source().index()).cloned().flatten()?;
+    let name = m.name().map_or_else(|| format!("glTF material {}", m.index().unwrap_or(0)), str::to_owned);
+    let Some(image) = images.get(n.texture().source().index()).cloned().flatten() else {
+        warnings.push(format!(
+            "{}: material \"{name}\": the normal texture's image is not 8-bit RGB, RGBA or grey; not applied",
+            path.display()
+        ));
+        return None;
+    };
     let (own, mesh) = (texcoord::UvMap::of_normal(&n), texcoord::UvMap::of(m));
     if own.set != mesh.set {
-        let name =
-            m.name().map_or_else(|| format!("glTF material {}", m.index().unwrap_or(0)), str::to_owned);
         warnings.push(format!(
             "{}: material \"{name}\": the normal texture's TEXCOORD_{} is not read; it uses the base colour's TEXCOORD_{}",
             path.display(),
