@@ -17,7 +17,7 @@ pub enum Aov {
     /// The distance along the camera ray through the pixel centre to the first hit (+∞ on
     /// a miss).
     Depth,
-    /// The unit shading normal there (bumped, under a bump map), facing the camera (zero
+    /// The unit shading normal there (tilted by a bump or normal map), facing the camera (zero
     /// on a miss).
     Normal,
     /// The id of the primitive hit there (none on a miss).
@@ -176,8 +176,8 @@ pub fn render_aovs(
                 out.prim = hit.prim;
                 out.instance = scene.instance_of(hit.prim).map_or(u32::MAX, |(k, _)| k as u32);
                 if want_normal {
-                    // The normal the integrator shades with: bumped under a bump map
-                    // (of the material a mix chooses there).
+                    // The normal the integrator shades with: tilted under a bump or
+                    // normal map (of the material a mix chooses there).
                     let si = scene.interaction(&r, &hit);
                     let material = if scene.has_mixes() {
                         scene.shading_material(si.material, si.uv, si.p, [hit.u, hit.v], hit.prim)
@@ -185,7 +185,7 @@ pub fn render_aovs(
                         si.material
                     };
                     let mat = scene.material(material);
-                    let n = if mat.bump.is_some() { scene.shading_normal(mat, hit, si) } else { si.ns };
+                    let n = if mat.tilts_normal() { scene.shading_normal(mat, hit, si) } else { si.ns };
                     out.normal = if n.dot(r.dir) > 0.0 { -n } else { n };
                 }
             }
@@ -304,6 +304,33 @@ mod tests {
         let tilted = fine.iter().zip(&plain).filter(|(a, b)| a != b).count();
         assert!(tilted > 0 && tilted * 20 < hits, "{tilted} of {hits}");
         assert!(fine.iter().all(|n| *n == Vec3::ZERO || (n.length() - 1.0).abs() < 1e-5));
+    }
+
+    #[test]
+    fn the_normal_aov_is_the_normal_mapped_normal() {
+        // A square facing the camera (uv along x and y) under a one-texel map of n.
+        let n = Vec3::new(0.6, 0.0, 0.8);
+        let mut b = SceneBuilder::new();
+        b.film.width = 8;
+        b.film.height = 8;
+        let image = crate::texture::Image::new(1, 1, vec![(n + Vec3::ONE) * 0.5]).unwrap();
+        let map = crate::NormalMap::new(std::sync::Arc::new(image));
+        let m = b.add_material(Material { normal_map: Some(map), ..Material::default() });
+        let quad = crate::Mesh::quad(
+            Vec3::new(-4.0, -4.0, 0.0),
+            Vec3::new(8.0, 0.0, 0.0),
+            Vec3::new(0.0, 8.0, 0.0),
+            m,
+        );
+        b.add_mesh(quad).unwrap();
+        let s = b.build().unwrap();
+        let accel = build(AccelKind::Bvh, s.primitives().clone(), &BuildParams::default());
+        let AovData::Normal(normals) =
+            render_aov(&s, accel.as_ref(), Aov::Normal, &RenderOptions::default(), &|_| {}).unwrap().0.data
+        else {
+            panic!()
+        };
+        assert!(normals.iter().all(|got| (*got - n).length() < 1e-5), "{normals:?}");
     }
 
     #[test]

@@ -154,11 +154,7 @@ impl<'a> Whitted<'a> {
         let front = ray.dir.dot(si.ng) < 0.0;
         // A bump or normal map tilts the shading normal (only shading: shadow rays leave
         // along the geometric normal); a roughness texture sets the exponent here.
-        let ns = if mat.bump.is_some() || mat.normal_map.is_some() {
-            self.scene.shading_normal(mat, hit, si)
-        } else {
-            si.ns
-        };
+        let ns = if mat.tilts_normal() { self.scene.shading_normal(mat, hit, si) } else { si.ns };
         let exponent = mat.roughness.as_ref().map_or(mat.exponent, |r| r.exponent(si.uv, si.p));
         // Both normals turned toward the viewer.
         let (ng, ns) = if front { (si.ng, ns) } else { (-si.ng, -ns) };
@@ -374,7 +370,7 @@ struct Path<'p, Q> {
 /// A shading point: the hit's surface data and material, the ray's direction (as the ray
 /// has it: not necessarily unit), whether
 /// the ray meets the front face, both normals turned toward the viewer (the shading
-/// normal bumped where the material has a bump map), and the highlight's exponent there.
+/// normal tilted where the material has a bump or normal map), and the highlight's exponent there.
 #[derive(Clone, Copy)]
 struct ShadingPoint<'s> {
     si: SurfaceInteraction,

@@ -241,6 +241,13 @@ impl Material {
         }
     }
 
+    /// Whether a bump or normal map tilts the shading normal.
+    #[inline]
+    #[must_use]
+    pub fn tilts_normal(&self) -> bool {
+        self.bump.is_some() || self.normal_map.is_some()
+    }
+
     /// Checks that every coefficient is finite and non-negative and the index positive.
     ///
     /// # Errors
