@@ -140,7 +140,8 @@ pub struct Material {
     /// (pbrt's `displacement`), which tilts the shading normal (see `bump.rs`).
     pub bump: Option<Texture>,
     /// A tangent-space normal map (pbrt's `normalmap`, glTF's `normalTexture`), which
-    /// replaces the shading normal where there is no bump map (see `normal_map.rs`).
+    /// replaces the shading normal (see `normal_map.rs`); with it, `bump` is not used
+    /// (as in pbrt-v4).
     pub normal_map: Option<NormalMap>,
     /// k_r: the mirror reflectance (ignored for a dielectric, whose Fresnel term decides).
     pub mirror: Vec3,

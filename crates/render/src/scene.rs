@@ -339,16 +339,16 @@ impl Scene {
     #[cold]
     #[inline(never)]
     pub(crate) fn shading_normal(&self, mat: &Material, hit: Hit, si: SurfaceInteraction) -> Vec3 {
-        // pbrt-v4 (`MaterialEvalContext` users in materials.h): a displacement, else a
-        // normal map.
-        match (&mat.bump, &mat.normal_map) {
-            (Some(displacement), _) => {
-                let [dpdu, dpdv] = self.derivatives(&hit, &si);
-                crate::bump::bumped_normal(displacement, &si, dpdu, dpdv)
-            }
-            (None, Some(map)) => {
+        // A normal map, else a displacement (pbrt-v4's `SurfaceInteraction::GetBSDF`,
+        // src/pbrt/interaction.cpp: `if (normalMap) NormalMap(...) else BumpMap(...)`).
+        match (&mat.normal_map, &mat.bump) {
+            (Some(map), _) => {
                 let (tangent, sign) = self.tangent(map, &hit, &si);
                 crate::normal_map::mapped_normal(map, &si, tangent, sign)
+            }
+            (None, Some(displacement)) => {
+                let [dpdu, dpdv] = self.derivatives(&hit, &si);
+                crate::bump::bumped_normal(displacement, &si, dpdu, dpdv)
             }
             (None, None) => si.ns,
         }

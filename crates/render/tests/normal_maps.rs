@@ -112,6 +112,31 @@ fn mirrored_uv_and_mesh_tangents_set_the_frame() {
 }
 
 #[test]
+fn a_normal_map_wins_over_a_bump_map() {
+    let tilt = Vec3::new(0.6, 0.0, 0.8);
+    let alone = radiance(plane(Some(constant_map(tilt)), false, Vec::new(), to_light()));
+    let mut b = plane(Some(constant_map(tilt)), false, Vec::new(), to_light());
+    // A steep ramp of heights in u, which alone would tilt the normal the other way.
+    let ramp = Image::new(2, 1, vec![Vec3::ONE, Vec3::ZERO]).unwrap();
+    let bump =
+        whitted_render::Texture::Image { image: Arc::new(ramp), tint: Vec3::ONE, scale: glam::Vec2::ONE };
+    let mat = b.add_material(Material {
+        bump: Some(bump),
+        normal_map: Some(constant_map(tilt)),
+        ..Material::matte("both", Vec3::ONE)
+    });
+    b.add_mesh(Mesh::quad(
+        Vec3::new(-2.0, -2.0, 0.01),
+        Vec3::new(4.0, 0.0, 0.0),
+        Vec3::new(0.0, 4.0, 0.0),
+        mat,
+    ))
+    .unwrap();
+    let both = radiance(b);
+    assert!((both - alone).abs() < 1e-5 * alone, "{both} against {alone}");
+}
+
+#[test]
 fn scale_scales_the_tilt() {
     let tilt = Vec3::new(0.6, 0.0, 0.8);
     let flat = radiance(plane(None, false, Vec::new(), to_light()));

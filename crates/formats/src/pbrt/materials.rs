@@ -405,7 +405,7 @@ impl Reader {
         };
         // Every material but `mix` also takes a tangent-space `normalmap` image, resolved
         // as textures' filenames are, read without sRGB decoding (pbrt-v4 reads it with
-        // `ColorEncoding::Linear`); a displacement wins over it, as in pbrt-v4's `GetBSDF`.
+        // `ColorEncoding::Linear`); it wins over a displacement, as in pbrt-v4's `GetBSDF`.
         let normal_map = match (kind, p.string("normalmap")) {
             ("mix", _) | (_, None) => None,
             (_, Some(f)) => {
@@ -418,7 +418,7 @@ impl Reader {
                     self.warn(
                         "normalmap and displacement",
                         at,
-                        "material with both \"displacement\" and \"normalmap\": the normal map is not applied (as in pbrt-v4)".into(),
+                        "material with both \"displacement\" and \"normalmap\": the displacement is not applied (as in pbrt-v4)".into(),
                     );
                 }
                 Some(NormalMap::new(image))
@@ -547,6 +547,18 @@ mod tests {
         // Any material kind takes one.
         std::fs::write(&main, "Material \"conductor\" \"string normalmap\" \"textures/n.png\"\n").unwrap();
         assert!(load_pbrt(&main).unwrap().builder.materials().last().unwrap().normal_map.is_some());
+        // With a displacement too, the normal map wins, with a warning.
+        std::fs::write(
+            &main,
+            "Texture \"h\" \"float\" \"checkerboard\"\nMaterial \"diffuse\" \"texture displacement\" \"h\" \"string normalmap\" \"textures/n.png\"\n",
+        )
+        .unwrap();
+        let loaded = load_pbrt(&main).unwrap();
+        let w: Vec<String> = loaded.warnings.0.iter().map(ToString::to_string).collect();
+        assert!(
+            w.iter().any(|w| w.contains("main.pbrt:2:1") && w.contains("displacement is not applied")),
+            "{w:?}"
+        );
         // A missing file: an error at the statement.
         std::fs::write(
             &main,
