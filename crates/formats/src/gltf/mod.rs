@@ -563,8 +563,12 @@ fn primitive(
         .read_tex_coords(uv_map.set)
         .map(|t| t.into_f32().map(|uv| uv_map.apply(uv)).collect())
         .unwrap_or_default();
-    // TANGENT: xyz a unit tangent, w = ±1 the bitangent's sign (glTF 2.0 spec, §3.7.2.1).
-    let tangents: Vec<Vec4> = reader.read_tangents().map(|t| t.map(Vec4::from).collect()).unwrap_or_default();
+    // TANGENT: xyz a unit tangent, w = ±1 the bitangent's sign (glTF 2.0 spec, §3.7.2.1);
+    // kept only where a normal texture uses them.
+    let tangents: Vec<Vec4> = match reader.read_tangents() {
+        Some(t) if p.material().normal_texture().is_some() => t.map(Vec4::from).collect(),
+        _ => Vec::new(),
+    };
     // COLOR_0 multiplies the base colour (glTF 2.0 spec, §3.7.2 and §3.9.2); alpha is not used.
     let colours: Vec<Vec3> =
         reader.read_colors(0).map(|c| c.into_rgb_f32().map(Vec3::from).collect()).unwrap_or_default();
