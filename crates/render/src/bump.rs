@@ -87,24 +87,28 @@ pub(crate) fn sphere_derivatives(radius: f32, n: Vec3) -> [Vec3; 2] {
     [dpdu, dpdv]
 }
 
+/// A point of the z = 0 plane at `uv`, facing +z: the surface of the bump and normal
+/// map tests.
+#[cfg(test)]
+pub(crate) fn plane_point(uv: Vec2) -> SurfaceInteraction {
+    SurfaceInteraction {
+        p: uv.extend(0.0),
+        ng: Vec3::Z,
+        ns: Vec3::Z,
+        uv,
+        colour: Vec3::ONE,
+        material: crate::material::MaterialId(0),
+        prim: 0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::MaterialId;
     use crate::texture::Image;
     use std::sync::Arc;
 
-    fn plane_point(uv: Vec2) -> SurfaceInteraction {
-        SurfaceInteraction {
-            p: uv.extend(0.0),
-            ng: Vec3::Z,
-            ns: Vec3::Z,
-            uv,
-            colour: Vec3::ONE,
-            material: MaterialId(0),
-            prim: 0,
-        }
-    }
+    use super::plane_point;
 
     #[test]
     fn a_ramp_tilts_the_normal_by_its_slope() {

@@ -102,19 +102,8 @@ pub(crate) fn mapped_normal(map: &NormalMap, si: &SurfaceInteraction, tangent: V
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::material::MaterialId;
 
-    fn plane_point(uv: Vec2) -> SurfaceInteraction {
-        SurfaceInteraction {
-            p: uv.extend(0.0),
-            ng: Vec3::Z,
-            ns: Vec3::Z,
-            uv,
-            colour: Vec3::ONE,
-            material: MaterialId(0),
-            prim: 0,
-        }
-    }
+    use crate::bump::plane_point;
 
     /// A one-texel map of the unit normal `n` (as RGB = (n + 1)/2).
     pub(crate) fn constant_map(n: Vec3) -> NormalMap {

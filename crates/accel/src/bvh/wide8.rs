@@ -498,6 +498,25 @@ pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool>(
     }
 }
 
+/// The portable batch walk: each ray of `rays` walked on its own with a visitor made by
+/// `make`, handed to `done` with the ray's index.
+#[inline(always)]
+pub(super) fn batch<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+    nodes: &[Node8],
+    blocks: &[Block],
+    rays: &[Ray],
+    test: TriangleTest,
+    make: impl Fn(&Ray) -> L,
+    mut done: impl FnMut(usize, &L),
+    c: &mut C,
+) {
+    for (i, r) in rays.iter().enumerate() {
+        let mut v = make(r);
+        walk::<C, L, ORDERED>(nodes, blocks, r, test, &mut v, c);
+        done(i, &v);
+    }
+}
+
 /// Where the CPU is not x86-64, every 8-wide tree takes the portable walk.
 #[cfg(not(target_arch = "x86_64"))]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -533,14 +552,10 @@ impl PortableKernel {
         rays: &[Ray],
         test: TriangleTest,
         make: impl Fn(&Ray) -> L,
-        mut done: impl FnMut(usize, &L),
+        done: impl FnMut(usize, &L),
         c: &mut C,
     ) {
-        for (i, r) in rays.iter().enumerate() {
-            let mut v = make(r);
-            walk::<C, L, ORDERED>(nodes, blocks, r, test, &mut v, c);
-            done(i, &v);
-        }
+        batch::<C, L, ORDERED>(nodes, blocks, rays, test, make, done, c);
     }
 }
 

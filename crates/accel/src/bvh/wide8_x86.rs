@@ -300,7 +300,7 @@ impl Kernel {
         rays: &[Ray],
         test: TriangleTest,
         make: impl Fn(&Ray) -> L,
-        mut done: impl FnMut(usize, &L),
+        done: impl FnMut(usize, &L),
         c: &mut C,
     ) {
         match self.0 {
@@ -313,11 +313,7 @@ impl Kernel {
                 super::wide8_pair::batch_avx512::<C, L, _, ORDERED>(nodes, blocks, rays, test, make, done, c);
             },
             Isa::Auto | Isa::Portable => {
-                for (i, r) in rays.iter().enumerate() {
-                    let mut v = make(r);
-                    super::wide8::walk::<C, L, ORDERED>(nodes, blocks, r, test, &mut v, c);
-                    done(i, &v);
-                }
+                super::wide8::batch::<C, L, ORDERED>(nodes, blocks, rays, test, make, done, c)
             }
         }
     }
