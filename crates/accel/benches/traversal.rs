@@ -88,6 +88,21 @@ fn bvh_layouts(c: &mut Criterion) {
         g.bench_function(format!("{name}_occluded"), |b| {
             b.iter(|| rays.iter().filter(|r| bvh.occluded(black_box(r))).count())
         });
+        // The batch queries on the same rays (two rays in flight in the 8-wide walks).
+        let mut hits = vec![None; rays.len()];
+        g.bench_function(format!("{name}_closest_batch"), |b| {
+            b.iter(|| {
+                bvh.closest_hits(black_box(&rays), &mut hits);
+                hits.iter().filter(|h| h.is_some()).count()
+            })
+        });
+        let mut blocked = vec![false; rays.len()];
+        g.bench_function(format!("{name}_occluded_batch"), |b| {
+            b.iter(|| {
+                bvh.occluded_many(black_box(&rays), &mut blocked);
+                blocked.iter().filter(|&&o| o).count()
+            })
+        });
     }
     g.finish();
 }
