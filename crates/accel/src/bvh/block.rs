@@ -235,7 +235,6 @@ pub(crate) trait Leaves<C: Counter> {
 }
 
 /// Finds the closest hit.
-#[derive(Clone, Copy)]
 pub(crate) struct Closest {
     pub best: Option<Hit>,
     pub t_max: f32,
@@ -268,7 +267,6 @@ impl<C: Counter> Leaves<C> for Closest {
 }
 
 /// Stops at the first hit.
-#[derive(Clone, Copy)]
 pub(crate) struct Any {
     pub t_max: f32,
     pub found: bool,

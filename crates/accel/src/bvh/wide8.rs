@@ -545,7 +545,7 @@ impl PortableKernel {
     /// Each ray of `rays` walked on its own (see the x86 kernel's batch walk).
     #[inline(always)]
     #[allow(clippy::too_many_arguments, reason = "the batch walk's own arguments and the kernel")]
-    pub(super) fn batch<C: Counter, L: Leaves<C> + Copy, const ORDERED: bool>(
+    pub(super) fn batch<C: Counter, L: Leaves<C>, const ORDERED: bool>(
         self,
         nodes: &[Node8],
         blocks: &[Block],

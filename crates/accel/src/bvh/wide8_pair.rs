@@ -16,10 +16,8 @@ use std::arch::x86_64::*;
 use std::mem::MaybeUninit;
 use whitted_geom::{Ray, TriangleTest};
 
-/// One ray's walk but its stack: what a step reads, made when the ray starts. The ray's
-/// values are kept as scalars and broadcast at each node: a broadcast from memory is one
-/// load, as a vector load is, and the head is a quarter of the size (made and moved
-/// once per ray; as vectors, 42 instructions a ray of a Cornell box render went there).
+/// One ray's walk but its stack: what a step reads, made when the ray starts (the ray's
+/// values broadcast to all lanes, as the one-ray walk holds them in registers).
 pub(super) struct Head<L> {
     o: [__m256; 3],
     inv: [__m256; 3],
@@ -152,8 +150,9 @@ macro_rules! pair8 {
         /// The walk of a valid ray, at the root.
         #[target_feature(enable = $features)]
         #[inline]
-        fn $head<L: Copy>(r: &Ray, test: TriangleTest, v: L, t_max: f32, index: usize) -> Head<L> {
+        fn $head<C: Counter, L: Leaves<C>>(r: &Ray, test: TriangleTest, v: L, index: usize) -> Head<L> {
             let ray = Ray8::new(r);
+            let t_max = v.t_max();
             let splat = |x: f32| _mm256_set1_ps(x);
             Head {
                 o: ray.origin.map(splat),
@@ -175,7 +174,7 @@ macro_rules! pair8 {
         /// Walks every ray of `rays`, two at a time, handing each ray's visitor to `done`
         /// with its index once its walk ends.
         #[target_feature(enable = $features)]
-        pub(super) fn $batch<C: Counter, L: Leaves<C> + Copy, D: FnMut(usize, &L), const ORDERED: bool>(
+        pub(super) fn $batch<C: Counter, L: Leaves<C>, D: FnMut(usize, &L), const ORDERED: bool>(
             nodes: &[Node8],
             blocks: &[Block],
             rays: &[Ray],
@@ -185,8 +184,6 @@ macro_rules! pair8 {
             c: &mut C,
         ) {
             let mut next = 0usize;
-            // Starts the next valid ray in `w`, ending the invalid ones at once; false when
-            // no ray is left.
             // Starts the walk of the next valid ray in `h`, the invalid ones before it ended
             // at once; false when no ray is left. (In place: a head returned and moved
             // into place was 12 % more instructions on the bunny's incoherent rays.)
@@ -199,14 +196,14 @@ macro_rules! pair8 {
                         done(i, &v);
                         continue;
                     }
-                    *h = $head(r, test, v, v.t_max(), i);
+                    *h = $head(r, test, v, i);
                     return true;
                 }
                 false
             };
             let Some(first) = rays.first() else { return };
-            let (mut a, mut b) =
-                ($head(first, test, make(first), 0.0, 0), $head(first, test, make(first), 0.0, 0));
+            // Placeholders until `refill` starts a ray in each.
+            let (mut a, mut b) = ($head(first, test, make(first), 0), $head(first, test, make(first), 0));
             // Each walk's stack, uninitialised and made in place. (Kept in one struct with
             // the head, the walks were moved into place at each call, 3.7 KB each: a
             // quarter of a Cornell box render's instructions at 16 camera rays a call. As

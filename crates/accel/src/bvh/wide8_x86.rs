@@ -293,7 +293,7 @@ impl Kernel {
     /// the one [`Kernel::walk`] gives.
     #[inline(always)]
     #[allow(clippy::too_many_arguments, reason = "the batch walk's own arguments and the kernel")]
-    pub(super) fn batch<C: Counter, L: Leaves<C> + Copy, const ORDERED: bool>(
+    pub(super) fn batch<C: Counter, L: Leaves<C>, const ORDERED: bool>(
         self,
         nodes: &[Node8],
         blocks: &[Block],

@@ -23,8 +23,8 @@ use whitted_geom::Ray;
 use whitted_render::Scene;
 
 /// Runs the query over `rays` once, on this thread or on `pool`, returning seconds and
-/// the number of hits. The rays go in chunks of 1024 to the batch queries, as a renderer
-/// or the `trace` command hands them over.
+/// the number of hits. The rays go in chunks of 1024 to the batch queries, as `whitted
+/// trace` and the Python package hand them over.
 fn run(accel: &dyn Accel, rays: &[Ray], any: bool, pool: Option<&rayon::ThreadPool>) -> (f64, u64) {
     const CHUNK: usize = 1024;
     let count = |chunk: &[Ray]| -> u64 {
