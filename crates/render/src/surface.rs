@@ -102,14 +102,21 @@ impl MeshSet {
         }
     }
 
+    /// The mesh holding triangle `prim` (one of these meshes' triangles), the triangle's
+    /// index in it and its three vertex indices.
+    #[inline(always)]
+    fn triangle(&self, prim: u32) -> (&Mesh, usize, [usize; 3]) {
+        let mesh_index = self.mesh_of(prim);
+        let mesh = &self.meshes[mesh_index];
+        let local = (prim - self.first_triangle[mesh_index]) as usize;
+        (mesh, local, mesh.indices[local].map(|i| i as usize))
+    }
+
     /// The surface data for `hit` of `ray` on triangle `hit.prim` of the primitive set
     /// these meshes were added to ([`MeshSet::new`]), which must be one of their triangles.
     #[inline(always)]
     pub(crate) fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
-        let mesh_index = self.mesh_of(hit.prim);
-        let mesh = &self.meshes[mesh_index];
-        let local = (hit.prim - self.first_triangle[mesh_index]) as usize;
-        let [i0, i1, i2] = mesh.indices[local].map(|i| i as usize);
+        let (mesh, local, [i0, i1, i2]) = self.triangle(hit.prim);
         // The mesh's own copy of the vertices `prims` was built from (the same values,
         // without a second index lookup).
         let [p0, p1, p2] = [i0, i1, i2].map(|i| mesh.positions[i]);
@@ -151,10 +158,7 @@ impl MeshSet {
     /// (u, v), so vertex 0, 1, 2 at (0, 0), (1, 0), (0, 1)); `ng` is the hit's geometric
     /// normal, for degenerate uv (see `bump::triangle_derivatives`).
     pub(crate) fn derivatives(&self, prim: u32, ng: Vec3) -> [Vec3; 2] {
-        let mesh_index = self.mesh_of(prim);
-        let mesh = &self.meshes[mesh_index];
-        let local = (prim - self.first_triangle[mesh_index]) as usize;
-        let [i0, i1, i2] = mesh.indices[local].map(|i| i as usize);
+        let (mesh, _, [i0, i1, i2]) = self.triangle(prim);
         let p = [i0, i1, i2].map(|i| mesh.positions[i]);
         let uv = if mesh.uvs.is_empty() {
             [Vec2::ZERO, Vec2::X, Vec2::Y]
@@ -168,13 +172,11 @@ impl MeshSet {
     /// meshes' triangles), interpolated, with the sign of its w (the first vertex's: w is
     /// ±1 per vertex, equal over a triangle but for seams); `None` for a mesh without.
     pub(crate) fn tangent(&self, prim: u32, u: f32, v: f32) -> Option<(Vec3, f32)> {
-        let mesh_index = self.mesh_of(prim);
-        let mesh = &self.meshes[mesh_index];
+        let (mesh, _, indices) = self.triangle(prim);
         if mesh.tangents.is_empty() {
             return None;
         }
-        let local = (prim - self.first_triangle[mesh_index]) as usize;
-        let [t0, t1, t2] = mesh.indices[local].map(|i| mesh.tangents[i as usize]);
+        let [t0, t1, t2] = indices.map(|i| mesh.tangents[i]);
         let t = (1.0 - u - v) * t0.truncate() + u * t1.truncate() + v * t2.truncate();
         Some((t, if t0.w < 0.0 { -1.0 } else { 1.0 }))
     }
