@@ -70,8 +70,9 @@ pub trait Accel: Send + Sync {
     fn occluded(&self, ray: &Ray) -> bool;
 
     /// [`Accel::closest_hit`] of each ray of `rays`, into `out`. Answers exactly as the
-    /// one-ray query does; the BVH walks two rays at a time here, overlapping their
-    /// memory loads.
+    /// one-ray query does, and writes every entry of `out`, hit or miss (callers hand in
+    /// reused buffers); the BVH walks two rays at a time here, overlapping their memory
+    /// loads.
     ///
     /// # Panics
     /// If `out` is not as long as `rays`.

@@ -138,14 +138,20 @@ fn check_batches(name: &str, sname: &str, accel: &dyn Accel, rays: &[Ray]) {
     let mut start = 0usize;
     for len in [0, 1, 2, 3, 7, 64, 1023, usize::MAX].into_iter().cycle() {
         let batch = &rays[start..(start.saturating_add(len)).min(rays.len())];
-        let mut hits = vec![None; batch.len()];
-        let mut occ = vec![false; batch.len()];
-        accel.closest_hits(batch, &mut hits);
-        accel.occluded_many(batch, &mut occ);
-        for (k, r) in batch.iter().enumerate() {
-            let i = start + k;
-            assert_eq!(hits[k], accel.closest_hit(r), "{name}, {sname}: batch closest of ray {i} {r:?}");
-            assert_eq!(occ[k], accel.occluded(r), "{name}, {sname}: batch any-hit of ray {i} {r:?}");
+        // Every answer must be written, hit or miss: the Python package hands the batch
+        // queries reused buffers. So each query runs twice, over buffers filled with an
+        // answer that a missing write of a hit and of a miss would leave behind.
+        let stale = Some(Hit { t: -1.0, u: 0.5, v: 0.5, prim: u32::MAX - 1 });
+        for (old_hit, old_occ) in [(None, false), (stale, true)] {
+            let mut hits = vec![old_hit; batch.len()];
+            let mut occ = vec![old_occ; batch.len()];
+            accel.closest_hits(batch, &mut hits);
+            accel.occluded_many(batch, &mut occ);
+            for (k, r) in batch.iter().enumerate() {
+                let i = start + k;
+                assert_eq!(hits[k], accel.closest_hit(r), "{name}, {sname}: batch closest of ray {i} {r:?}");
+                assert_eq!(occ[k], accel.occluded(r), "{name}, {sname}: batch any-hit of ray {i} {r:?}");
+            }
         }
         start += batch.len();
         if start == rays.len() {

@@ -9,6 +9,7 @@ mod errors;
 mod pools;
 mod query;
 mod rays;
+mod recycle;
 mod render;
 mod scene;
 mod tiles;

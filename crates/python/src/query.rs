@@ -5,6 +5,7 @@
 use crate::errors::{guard, value_error};
 use crate::pools;
 use crate::rays::RayArrays;
+use crate::recycle;
 use crate::scene::NativeScene;
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1};
@@ -45,19 +46,21 @@ impl Columns<'_> {
             .zip(self.v.par_chunks_mut(COLUMN_CHUNK))
             .zip(self.prim.par_chunks_mut(COLUMN_CHUNK))
             .enumerate()
-            .for_each(|(chunk, (((t, u), v), prim))| {
-                let mut buf = [EMPTY_RAY; COLUMN_CHUNK];
-                let buf = &mut buf[..t.len()];
-                rays.fill(chunk * COLUMN_CHUNK, buf);
-                let mut hits = [None; COLUMN_CHUNK];
-                let hits = &mut hits[..buf.len()];
-                accel.closest_hits(buf, hits);
-                for (k, h) in hits.iter().enumerate() {
-                    let h = h.unwrap_or(Hit { t: f32::INFINITY, u: 0.0, v: 0.0, prim: u32::MAX });
-                    (t[k], u[k], v[k]) = (h.t, h.u, h.v);
-                    prim[k] = if h.prim == u32::MAX { -1 } else { i64::from(h.prim) };
-                }
-            });
+            .for_each_init(
+                || ([EMPTY_RAY; COLUMN_CHUNK], [None; COLUMN_CHUNK]),
+                |(buf, hits), (chunk, (((t, u), v), prim))| {
+                    let buf = &mut buf[..t.len()];
+                    rays.fill(chunk * COLUMN_CHUNK, buf);
+                    let hits = &mut hits[..buf.len()];
+                    accel.closest_hits(buf, hits);
+                    let columns = t.iter_mut().zip(u.iter_mut()).zip(v.iter_mut()).zip(prim.iter_mut());
+                    for ((((t, u), v), prim), h) in columns.zip(hits.iter()) {
+                        let h = h.unwrap_or(Hit { t: f32::INFINITY, u: 0.0, v: 0.0, prim: u32::MAX });
+                        (*t, *u, *v) = (h.t, h.u, h.v);
+                        *prim = if h.prim == u32::MAX { -1 } else { i64::from(h.prim) };
+                    }
+                },
+            );
     }
 }
 
@@ -123,7 +126,8 @@ pub fn intersect<'py>(
         let accel = scene.accel.as_ref();
         let surfaces = points || normals;
         let n = rays.len();
-        let (mut t, mut u, mut v, mut prim) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0; n]);
+        let (mut t, mut u, mut v, mut prim) =
+            (recycle::take(n), recycle::take(n), recycle::take(n), recycle::take(n));
         let geo = py.detach(|| {
             pools::install(threads, || {
                 Columns { t: &mut t, u: &mut u, v: &mut v, prim: &mut prim }.trace(accel, &rays);
@@ -131,10 +135,10 @@ pub fn intersect<'py>(
             })
         })?;
         let out = PyDict::new(py);
-        out.set_item("t", PyArray1::from_vec(py, t))?;
-        out.set_item("u", PyArray1::from_vec(py, u))?;
-        out.set_item("v", PyArray1::from_vec(py, v))?;
-        out.set_item("prim", PyArray1::from_vec(py, prim))?;
+        out.set_item("t", recycle::array(py, t)?)?;
+        out.set_item("u", recycle::array(py, u)?)?;
+        out.set_item("v", recycle::array(py, v)?)?;
+        out.set_item("prim", recycle::array(py, prim)?)?;
         if points {
             out.set_item("points", vec3_array(py, geo.iter().map(|g| g.0.to_array()).collect()))?;
         }
@@ -197,7 +201,7 @@ pub fn occluded<'py>(
         let accel = scene.accel.as_ref();
         let occ: Vec<bool> = py.detach(|| {
             pools::install(threads, || {
-                let mut occ = vec![false; rays.len()];
+                let mut occ = recycle::take(rays.len());
                 occ.par_chunks_mut(COLUMN_CHUNK).enumerate().for_each(|(chunk, out)| {
                     let mut buf = [EMPTY_RAY; COLUMN_CHUNK];
                     let buf = &mut buf[..out.len()];
@@ -207,7 +211,7 @@ pub fn occluded<'py>(
                 occ
             })
         })?;
-        Ok(PyArray1::from_vec(py, occ))
+        recycle::array(py, occ)
     })
 }
 

@@ -263,3 +263,34 @@ def test_intersect_into_given_arrays(bunny):
         scene.intersect(o, d, out={"t": out["t"], "u": out["u"]})
     with pytest.raises(ValueError, match="points and normals without it"):
         scene.intersect(o, d, out=out, return_points=True)
+
+
+def test_result_memory_used_again_holds_no_stale_answers(bunny):
+    # The result columns of a call go back to a shelf when NumPy frees them, and a later
+    # call takes them from there: its answers must not show any of the old ones, and
+    # arrays still alive must never be handed out again.
+    v, f = bunny
+    scene = whitted.Scene.from_mesh(v, f)
+    n = 4096
+    o, d = random_rays(n, v.mean(0), 0.3, seed=21)
+    away = np.tile(v.max(0) + 10.0, (n, 1)).astype(np.float32)
+    out = np.tile([1.0, 1.0, 1.0], (n, 1)).astype(np.float32)  # from `away`, every ray misses
+    hits = scene.intersect(o, d)
+    assert (hits["prim"] >= 0).any() and scene.occluded(o, d).any()
+    kept = {k: a.copy() for k, a in hits.items()}
+    held = hits["t"]  # alive: its memory must not be reused
+    del hits
+    for _ in range(3):  # each call frees the last one's columns and takes them again
+        misses = scene.intersect(away, out)
+        assert (misses["prim"] == -1).all() and (misses["t"] == np.inf).all()
+        assert (misses["u"] == 0).all() and (misses["v"] == 0).all()
+        assert not scene.occluded(away, out).any()
+        assert misses["t"].base is not held.base
+    assert same_bits(held, kept["t"])
+    again = scene.intersect(o, d)
+    for key in ("t", "u", "v"):
+        assert same_bits(again[key], kept[key])
+    assert np.array_equal(again["prim"], kept["prim"])
+    assert again["t"].flags.writeable and again["t"].flags.c_contiguous
+    again["t"][:] = 0  # the caller owns the array
+    assert np.array_equal(scene.occluded(o, d), np.isfinite(kept["t"]))
