@@ -411,6 +411,24 @@ mod tests {
     }
 
     #[test]
+    fn a_16_bit_png_keeps_its_16_bits_linear_and_srgb() {
+        // 0.50001 in 16 bits is 32768/65535 = 0.5000076; 8 bits would give 128/255 = 0.50196.
+        let x = 0.50001f32;
+        let c = (x * 65535.0).round() as u16;
+        let p = temp("n16.png");
+        image::ImageBuffer::<image::Rgb<u16>, _>::from_raw(2, 1, vec![c, c, 65535, 0, 1, 65534])
+            .unwrap()
+            .save(&p)
+            .unwrap();
+        let linear = read_linear_texture(&p).unwrap();
+        let t = linear.texels();
+        assert!((t[0].x - x).abs() < 1e-5 && (t[0].y - x).abs() < 1e-5 && t[0].z == 1.0, "{t:?}");
+        assert_eq!(t[1], Vec3::new(0.0, 1.0 / 65535.0, 65534.0 / 65535.0));
+        let srgb = read_texture(&p).unwrap();
+        assert!((srgb.texels()[0].x - srgb_to_linear(x)).abs() < 1e-5, "{:?}", srgb.texels());
+    }
+
+    #[test]
     fn parts_are_placed_row_by_row() {
         let mut dst = vec![0u8; 4 * 3];
         let crop = whitted_render::CropWindow { x0: 1, y0: 1, x1: 3, y1: 3 };

@@ -28,8 +28,24 @@ fn normal_png(n: Vec3) -> Vec<u8> {
 /// (the `normalTexture` JSON, or none) with the normal map of `tilt`, and a `TANGENT` on
 /// every vertex if given.
 fn square(normal: Option<&str>, tilt: Vec3, tangent: Option<[f32; 4]>, to_light: Vec3) -> Vec<u8> {
+    square_with(normal, &normal_png(tilt), tangent, to_light, UPRIGHT)
+}
+
+/// The square's glTF uv, upright: (0, 0) the top left.
+const UPRIGHT: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+/// The square's uv mirrored left to right: u runs along −x.
+const MIRRORED: [[f32; 2]; 4] = [[1.0, 1.0], [0.0, 1.0], [0.0, 0.0], [1.0, 0.0]];
+
+/// [`square`] with the normal map's PNG `png` and the vertices' glTF uv `uvs` (corners
+/// (−1, −1), (1, −1), (1, 1), (−1, 1)).
+fn square_with(
+    normal: Option<&str>,
+    png: &[u8],
+    tangent: Option<[f32; 4]>,
+    to_light: Vec3,
+    uvs: [[f32; 2]; 4],
+) -> Vec<u8> {
     let positions: [[f32; 3]; 4] = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
-    let uvs: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
     let mut buf: Vec<u8> = Vec::new();
     positions.iter().flatten().for_each(|x| buf.extend(x.to_le_bytes()));
     [[0.0f32, 0.0, 1.0]; 4].iter().flatten().for_each(|x| buf.extend(x.to_le_bytes()));
@@ -78,7 +94,7 @@ fn square(normal: Option<&str>, tilt: Vec3, tangent: Option<[f32; 4]>, to_light:
         q.y,
         q.z,
         q.w,
-        base64(&normal_png(tilt)),
+        base64(png),
         buf.len(),
         base64(&buf)
     )
@@ -183,4 +199,82 @@ fn the_normal_texture_is_read_linear_and_a_bad_tangent_accessor_is_an_error() {
     let bad = doc.replace(r#""count": 4, "type": "VEC4""#, r#""count": 4, "type": "VEC3""#);
     let e = parse_gltf(bad.as_bytes(), Path::new("n.gltf")).err().unwrap().to_string();
     assert!(e.contains("TANGENT"), "{e}");
+}
+
+/// A 16×16 render of `doc`, its pixels row by row.
+fn pixels(doc: &[u8]) -> Vec<Vec3> {
+    let mut b: SceneBuilder = parse_gltf(doc, Path::new("n.gltf")).unwrap().builder;
+    b.film.width = 16;
+    b.film.height = 16;
+    b.film.samples_per_pixel = 1;
+    let scene = b.build().unwrap();
+    let accel = scene.build_accel(AccelKind::Bvh, &BuildParams::default());
+    let film = render(&scene, accel.as_ref(), &RenderOptions::default(), &|_| {}).unwrap().0;
+    (0..16).flat_map(|y| (0..16).map(move |x| (x, y))).map(|(x, y)| film.pixel(x, y)).collect()
+}
+
+/// The tangents of the first mesh of the scene `doc` makes.
+fn built_tangents(doc: &[u8]) -> Vec<glam::Vec4> {
+    let scene = parse_gltf(doc, Path::new("n.gltf")).unwrap().builder.build().unwrap();
+    scene.meshes()[0].tangents.clone()
+}
+
+#[test]
+fn a_normal_texture_without_tangent_gets_mikktspace_tangents_at_load() {
+    // The square's u runs along +x and its v (glTF's, down the image) along −y: T = +x,
+    // and B = N × T = +y is the image's top, so w = +1 (glTF 2.0 spec, §3.7.2.1).
+    let light = from(1.0, 0.0);
+    let tangents = built_tangents(&square(Some(MAP), RIGHT, None, light));
+    assert_eq!(tangents.len(), 4);
+    for t in tangents {
+        assert!((t - glam::Vec4::new(1.0, 0.0, 0.0, 1.0)).abs().max_element() < 1e-5, "{t}");
+    }
+    // Mirrored uv: u along −x, the image's top still +y = −(N × T): w = −1.
+    let mirrored = square_with(Some(MAP), &normal_png(RIGHT), None, light, MIRRORED);
+    for t in built_tangents(&mirrored) {
+        assert!((t - glam::Vec4::new(-1.0, 0.0, 0.0, -1.0)).abs().max_element() < 1e-5, "{t}");
+    }
+    // Without a normal texture, no tangents are made.
+    assert!(built_tangents(&square(None, RIGHT, None, light)).is_empty());
+}
+
+#[test]
+fn a_given_tangent_is_kept_as_it_is() {
+    let given = [0.0, 0.6, 0.8, -1.0];
+    let tangents = built_tangents(&square(Some(MAP), RIGHT, Some(given), from(1.0, 0.0)));
+    assert_eq!(tangents, vec![glam::Vec4::from(given); 4]);
+}
+
+#[test]
+fn computed_tangents_render_as_the_same_tangents_given() {
+    for (uvs, tangent) in [(UPRIGHT, [1.0, 0.0, 0.0, 1.0]), (MIRRORED, [-1.0, 0.0, 0.0, -1.0])] {
+        for tilt in [RIGHT, UP] {
+            let light = from(1.0, 0.5);
+            let given = pixels(&square_with(Some(MAP), &normal_png(tilt), Some(tangent), light, uvs));
+            let computed = pixels(&square_with(Some(MAP), &normal_png(tilt), None, light, uvs));
+            let flat = pixels(&square_with(None, &normal_png(tilt), None, light, uvs));
+            let most = |a: &[Vec3], b: &[Vec3]| {
+                a.iter().zip(b).map(|(x, y)| (*x - *y).abs().max_element()).fold(0.0, f32::max)
+            };
+            assert!(most(&given, &computed) < 1e-4, "{tilt}: {}", most(&given, &computed));
+            // The map does change the image: the comparison is not of two flat squares.
+            assert!(most(&given, &flat) > 0.05, "{tilt}: {}", most(&given, &flat));
+        }
+    }
+}
+
+#[test]
+fn a_16_bit_normal_texture_keeps_its_16_bits() {
+    // 0.50001 in 16 bits is 32768/65535 = 0.5000076; in 8 bits it would be 128/255 = 0.50196.
+    let x = 0.50001f32;
+    let c = (x * 65535.0).round() as u16;
+    let img = image::ImageBuffer::<image::Rgb<u16>, _>::from_raw(1, 1, vec![c, c, 65535]).unwrap();
+    let mut png = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut png, image::ImageFormat::Png).unwrap();
+    let doc = square_with(Some(MAP), png.get_ref(), None, from(1.0, 0.0), UPRIGHT);
+    let loaded = parse_gltf(&doc, Path::new("n.gltf")).unwrap();
+    assert!(loaded.warnings.0.is_empty(), "{:?}", loaded.warnings.0);
+    let texel = loaded.builder.materials()[0].normal_map.as_ref().unwrap().image.texels()[0];
+    assert!((texel.x - x).abs() < 1e-5 && (texel.y - x).abs() < 1e-5, "{texel}");
+    assert_eq!(texel.z, 1.0);
 }

@@ -49,6 +49,7 @@ pub mod sampling;
 pub mod scene;
 pub mod self_hits;
 mod surface;
+mod tangents;
 pub mod texture;
 pub mod tiles;
 

@@ -17,8 +17,9 @@ pub struct Mesh {
     /// `COLOR_0`): empty, or one per position.
     pub colours: Vec<Vec3>,
     /// Per-vertex tangents for normal mapping (glTF's `TANGENT`): xyz along ∂p/∂u, w = ±1
-    /// the bitangent's sign (B = w·N × T); empty, or one per position. Without them,
-    /// tangents come from the triangles' uv.
+    /// the bitangent's sign (B = w·N × T); empty, or one per position. Without them, a
+    /// scene computes MikkTSpace tangents for meshes with normals and uv that a glTF-style
+    /// normal map shades (`tangents.rs`); other meshes' tangents come from their triangles' uv.
     pub tangents: Vec<Vec4>,
     /// Triangles as indices into the vertex arrays; the front face is the side
     /// (p₁ − p₀) × (p₂ − p₀) points to.

@@ -677,6 +677,7 @@ impl SceneBuilder {
         for m in &self.materials {
             m.validate()?;
         }
+        self.add_tangents()?;
         if self.flatten_instances {
             self.flatten();
         }
@@ -725,6 +726,27 @@ impl SceneBuilder {
             has_mixes,
             environments,
         })
+    }
+
+    /// Gives every mesh (of the world and of the instanced objects, in object space) that
+    /// a glTF-style normal map ([`Bitangent::Handed`]) shades and that has normals and uv
+    /// but no tangents its per-vertex MikkTSpace tangents (glTF 2.0 spec, §3.7.2.1; see
+    /// `tangents.rs`). pbrt's maps ([`Bitangent::NormalCrossTangent`]) keep pbrt-v4's
+    /// per-triangle ∂p/∂u, as pbrt-v4 does for a mesh without `S`.
+    fn add_tangents(&mut self) -> Result<(), SceneError> {
+        let maps: Vec<Option<glam::Affine2>> = self
+            .materials
+            .iter()
+            .map(|m| {
+                m.normal_map.as_ref().filter(|n| n.bitangent == Bitangent::Handed).map(|n| n.uv_from_surface)
+            })
+            .collect();
+        for mesh in self.meshes.iter_mut().chain(self.prototypes.iter_mut().flatten()) {
+            if crate::tangents::needs_tangents(mesh, &maps) {
+                crate::tangents::add_mikktspace_tangents(mesh, &maps)?;
+            }
+        }
+        Ok(())
     }
 
     /// Copies every instance's meshes into the world under its transform, in instance

@@ -367,36 +367,67 @@ fn image_of(data: &gltf::image::Data) -> Option<Arc<Image>> {
     decode(data, true)
 }
 
-/// A texture image's RGB over 255, sRGB-decoded if `srgb` (colours), else as it is (data:
-/// normal textures).
+/// A texture image's RGB in [0, 1] (8- and 16-bit channels over their largest value),
+/// sRGB-decoded if `srgb` (colours), else as it is (data: normal textures, whose 16 bits
+/// are kept); floats are linear already and kept as they are; grey images in every
+/// channel.
 fn decode(data: &gltf::image::Data, srgb: bool) -> Option<Arc<Image>> {
-    use gltf::image::Format;
-    let (w, h) = (data.width, data.height);
-    let n = w as usize * h as usize;
-    let px = &data.pixels;
-    let texels: Vec<Vec3> = match data.format {
-        Format::R8G8B8 if px.len() >= 3 * n => {
-            px.chunks_exact(3).map(|c| Vec3::new(c[0].into(), c[1].into(), c[2].into()) / 255.0).collect()
-        }
-        Format::R8G8B8A8 if px.len() >= 4 * n => {
-            px.chunks_exact(4).map(|c| Vec3::new(c[0].into(), c[1].into(), c[2].into()) / 255.0).collect()
-        }
-        Format::R8 if px.len() >= n => px.iter().map(|&c| Vec3::splat(f32::from(c) / 255.0)).collect(),
-        _ => return None,
-    };
-    let texels = texels.into_iter().take(n).map(|c| if srgb { c.map(srgb_to_linear) } else { c }).collect();
-    Image::new(w, h, texels).map(Arc::new)
+    let (k, values) = channels(data)?;
+    let srgb = srgb
+        && !matches!(
+            data.format,
+            gltf::image::Format::R32G32B32FLOAT | gltf::image::Format::R32G32B32A32FLOAT
+        );
+    let texels = values
+        .chunks_exact(k)
+        .map(|c| if k >= 3 { Vec3::new(c[0], c[1], c[2]) } else { Vec3::splat(c[0]) })
+        .map(|c| if srgb { c.map(srgb_to_linear) } else { c })
+        .collect();
+    Image::new(data.width, data.height, texels).map(Arc::new)
 }
 
-/// The alpha channel of an RGBA texture (linear: glTF's alpha is not sRGB-encoded), in
+/// The alpha channel of a texture with one (linear: glTF's alpha is not sRGB-encoded), in
 /// every channel; none for images without alpha.
 fn alpha_of(data: &gltf::image::Data) -> Option<Arc<Image>> {
-    let n = data.width as usize * data.height as usize;
-    if data.format != gltf::image::Format::R8G8B8A8 || data.pixels.len() < 4 * n {
+    let (k, values) = channels(data)?;
+    if k != 2 && k != 4 {
         return None;
     }
-    let texels = data.pixels.chunks_exact(4).take(n).map(|c| Vec3::splat(f32::from(c[3]) / 255.0)).collect();
+    let texels = values.chunks_exact(k).map(|c| Vec3::splat(c[k - 1])).collect();
     Image::new(data.width, data.height, texels).map(Arc::new)
+}
+
+/// The channels per texel of a decoded image and its width × height texels' channel
+/// values: 8- and 16-bit integers (the `gltf` crate's bytes of the `image` crate's
+/// buffers, native-endian) over 255 and 65535, 32-bit floats as they are (0 where not
+/// finite). `None` for a
+/// format it does not name or fewer bytes than the size asks for.
+fn channels(data: &gltf::image::Data) -> Option<(usize, Vec<f32>)> {
+    use gltf::image::Format;
+    let (k, bytes) = match data.format {
+        Format::R8 => (1, 1),
+        Format::R8G8 => (2, 1),
+        Format::R8G8B8 => (3, 1),
+        Format::R8G8B8A8 => (4, 1),
+        Format::R16 => (1, 2),
+        Format::R16G16 => (2, 2),
+        Format::R16G16B16 => (3, 2),
+        Format::R16G16B16A16 => (4, 2),
+        Format::R32G32B32FLOAT => (3, 4),
+        Format::R32G32B32A32FLOAT => (4, 4),
+    };
+    let n = (data.width as usize).checked_mul(data.height as usize)?.checked_mul(k)?;
+    let px = data.pixels.get(..n.checked_mul(bytes)?)?;
+    let values = match bytes {
+        1 => px.iter().map(|&c| f32::from(c) / 255.0).collect(),
+        2 => px.chunks_exact(2).map(|c| f32::from(u16::from_ne_bytes([c[0], c[1]])) / 65535.0).collect(),
+        _ => px
+            .chunks_exact(4)
+            .map(|c| f32::from_ne_bytes([c[0], c[1], c[2], c[3]]))
+            .map(|x| if x.is_finite() { x } else { 0.0 })
+            .collect(),
+    };
+    Some((k, values))
 }
 
 /// `alphaMode` `MASK` as a cut-out: coverage = the base colour factor's alpha × the base
@@ -509,7 +540,7 @@ fn normal_map(
     let name = m.name().map_or_else(|| format!("glTF material {}", m.index().unwrap_or(0)), str::to_owned);
     let Some(image) = images.get(n.texture().source().index()).cloned().flatten() else {
         warnings.push(format!(
-            "{}: material \"{name}\": the normal texture's image is not 8-bit RGB, RGBA or grey; not applied",
+            "{}: material \"{name}\": the normal texture's image cannot be decoded; not applied",
             path.display()
         ));
         return None;
