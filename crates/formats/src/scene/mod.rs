@@ -19,12 +19,12 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 use toml::de::{DeTable, DeValue, ValueDeserializer};
-use values::{Colour, Count, NonNegative, Positive, Scale2, V3, compose};
+use values::{Colour, Count, NonNegative, Num, Positive, Scale2, V3, compose};
 use whitted_accel::AccelKind;
 use whitted_geom::{Sphere, TriangleTest};
 use whitted_render::{
-    Camera, CheckerSpace, Dielectric, Filter, Light, Material, MaterialId, Mesh, MirrorFresnel, Projection,
-    SceneBuilder, SceneError, Texture,
+    Bitangent, Camera, CheckerSpace, Dielectric, Filter, Light, Material, MaterialId, Mesh, MirrorFresnel,
+    NormalMap, Projection, SceneBuilder, SceneError, Texture,
 };
 
 /// Reads the scene file at `path`.
@@ -400,6 +400,13 @@ impl Loader<'_> {
             },
             None => None,
         };
+        let normal_map = self.normal_map(m.normal_map, m.normal_map_scale, context, span.clone())?;
+        if normal_map.is_some() && bump.is_some() {
+            return Err(self.ctx.error(
+                span,
+                format!("{context}: `bump` and `normal_map` do not go together (a normal map replaces the shading normal)"),
+            ));
+        }
         let mirror_fresnel = match m.fresnel.as_ref().map(|f| f.get_ref().as_str()) {
             None | Some("none") => MirrorFresnel::None,
             Some("schlick") => MirrorFresnel::Schlick,
@@ -449,8 +456,40 @@ impl Loader<'_> {
             mix: None,
             roughness: None,
             bump,
-            normal_map: None,
+            normal_map,
         })
+    }
+
+    /// A material's `normal_map` (a file, relative to the scene's folder, read linear) and
+    /// `normal_map_scale`: a tangent-space normal map with glTF's conventions (glTF 2.0
+    /// spec, §3.9.3: +x the image's right, +y its top, `scale` multiplying x and y; the
+    /// bitangent's sign MikkTSpace's, [`Bitangent::Handed`]).
+    fn normal_map(
+        &mut self,
+        file: Option<Spanned<String>>,
+        scale: Option<Num>,
+        context: &str,
+        span: Range<usize>,
+    ) -> Result<Option<NormalMap>, FormatError> {
+        let Some(file) = file else {
+            return match scale {
+                Some(_) => {
+                    Err(self.ctx.error(span, format!("{context}: `normal_map_scale` needs `normal_map`")))
+                }
+                None => Ok(None),
+            };
+        };
+        let path = self.ctx.resolve(file.get_ref());
+        let image = self
+            .textures
+            .get_linear(&path)
+            .map_err(|e| self.ctx.error(file.span(), format!("{context}.normal_map: {e}")))?;
+        Ok(Some(NormalMap {
+            image,
+            scale: scale.map_or(1.0, |s| s.0),
+            uv_from_surface: glam::Affine2::IDENTITY,
+            bitangent: Bitangent::Handed,
+        }))
     }
 
     fn material_ref(

@@ -111,6 +111,8 @@ pub struct MaterialSpec {
     pub absorption: Option<Colour>,
     pub emission: Option<Colour>,
     pub bump: Option<TextureSpec>,
+    pub normal_map: Option<Spanned<String>>,
+    pub normal_map_scale: Option<Num>,
 }
 
 /// A colour, or a table with `type = "checker"` or `type = "image"`.
