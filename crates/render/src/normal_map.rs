@@ -6,7 +6,8 @@
 //! ed., §10.5.3 "Normal Mapping", `NormalMap()` in `src/pbrt/materials.h`; glTF 2.0
 //! §3.9.3 `normalTexture`, whose `scale` multiplies x and y). T is ∂p/∂u (of the map's
 //! coordinates) made perpendicular to the shading normal N, or a mesh's own tangent
-//! (glTF `TANGENT`); B = N × T for pbrt (`Frame::FromXZ`), or for glTF ±N × T: a mesh
+//! (glTF `TANGENT`, or the MikkTSpace tangents a scene computes for a mesh without,
+//! `tangents.rs`); B = N × T for pbrt (`Frame::FromXZ`), or for glTF ±N × T: a mesh
 //! tangent's w (glTF §3.7.2.1), else the handedness of the uv mapping (+1 where
 //! N × ∂p/∂u points along ∂p/∂v, MikkTSpace's bitangent sign, so mirrored uv keep their
 //! bumps' direction).

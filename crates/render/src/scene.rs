@@ -355,7 +355,8 @@ impl Scene {
     }
 
     /// The tangent and bitangent sign of normal map `map` at `si` (the hit `hit`): the
-    /// mesh's own (glTF `TANGENT`) where it has them, else ∂p/∂u of the map's coordinates
+    /// mesh's own (glTF `TANGENT`, or the MikkTSpace tangents [`SceneBuilder::build`]
+    /// computed) where it has them, else ∂p/∂u of the map's coordinates
     /// and, for a [`Bitangent::Handed`] map, the handedness of the uv mapping at the
     /// shading normal (see `normal_map.rs`); a pbrt map's sign is always +1.
     fn tangent(&self, map: &NormalMap, hit: &Hit, si: &SurfaceInteraction) -> (Vec3, f32) {
