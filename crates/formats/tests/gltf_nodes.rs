@@ -144,3 +144,43 @@ fn instances_of_a_reused_mesh_agree_with_the_flattened_copies_ray_for_ray() {
     assert!(hits > 3_000, "only {hits} hits");
     assert!(other_triangle * 200 < hits, "{other_triangle} of {hits} hits on another triangle");
 }
+
+#[test]
+fn animations_skins_and_morph_targets_left_out_are_warned_about() {
+    // Nothing is left out silently: a file with an animation renders its rest pose, with
+    // a warning that says so; one without gets no such warning.
+    let nodes = r#"[{"mesh": 0}]"#;
+    let still = parse_gltf(&document(nodes, "[0]"), Path::new("t.gltf")).unwrap();
+    assert!(!still.warnings.0.iter().any(|w| w.contains("not played")), "{:?}", still.warnings);
+    let text = String::from_utf8(document(nodes, "[0]")).unwrap();
+    let animated = text.replacen(
+        r#"{"asset": {"version": "2.0"},"#,
+        r#"{"asset": {"version": "2.0"},
+        "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+                        "samplers": [{"input": 3, "output": 2}]}],"#,
+        1,
+    );
+    assert!(animated.contains("animations"), "the animation went in");
+    // A time accessor for the sampler: three floats, read from the triangle's first three.
+    let animated = animated.replacen(
+        r#"{"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC3",
+                        "min": [0, 0, 0], "max": [1, 1, 0]}]"#,
+        r#"{"bufferView": 2, "componentType": 5126, "count": 3, "type": "VEC3",
+                        "min": [0, 0, 0], "max": [1, 1, 0]},
+                      {"bufferView": 2, "componentType": 5126, "count": 3, "type": "SCALAR",
+                        "min": [0], "max": [1]}]"#,
+        1,
+    );
+    assert!(
+        animated.contains(
+            r#""type": "SCALAR",
+                        "min": [0]"#
+        ),
+        "the time accessor went in"
+    );
+    let loaded = parse_gltf(animated.as_bytes(), Path::new("t.gltf")).unwrap();
+    let warning = loaded.warnings.0.iter().find(|w| w.contains("animations are not played")).unwrap();
+    assert_eq!(warning, "t.gltf: animations are not played: the rest pose is rendered (1 in the file)");
+    let scene = loaded.builder.build().unwrap();
+    assert_eq!(scene.primitives().len(), 12, "the box, at rest");
+}

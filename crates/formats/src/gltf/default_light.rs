@@ -32,8 +32,8 @@ pub(crate) fn default_lighting(camera: &Camera) -> DefaultLighting {
         lights,
         ambient: Vec3::splat(AMBIENT),
         note:
-            "the glTF file has no lights: a default key light (over the camera's shoulder), a fill light and \
-               ambient light it (--no-default-light turns them off)"
+            "the glTF file has no lights: it is lit by a default key light (over the camera's shoulder), a fill \
+               light and ambient light (--no-default-light turns them off)"
                 .to_owned(),
     }
 }

@@ -170,6 +170,19 @@ pub fn parse_gltf(bytes: &[u8], path: &Path) -> Result<LoadedScene, FormatError>
         }
         None => {}
     }
+    // Nothing is left out silently: a still renderer shows the rest pose (glTF 2.0 §3.11:
+    // without animation, nodes keep their own transforms; a skinned mesh its bind pose).
+    let unused = [
+        (doc.animations().len(), "animations are not played: the rest pose is rendered"),
+        (doc.skins().len(), "skins are not applied: skinned meshes keep their bind pose"),
+        (
+            doc.meshes().flat_map(|m| m.primitives()).filter(|p| p.morph_targets().next().is_some()).count(),
+            "morph targets are not applied: the meshes' base shapes are rendered",
+        ),
+    ];
+    for (count, what) in unused.into_iter().filter(|&(count, _)| count > 0) {
+        warnings.push(format!("{}: {what} ({count} in the file)", path.display()));
+    }
     if b.materials().is_empty() || doc.meshes().len() == 0 {
         warnings.push(format!("{}: the scene has no meshes", path.display()));
     }
