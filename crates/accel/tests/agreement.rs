@@ -158,6 +158,17 @@ fn check_batches(name: &str, sname: &str, accel: &dyn Accel, rays: &[Ray]) {
             break;
         }
     }
+    // An any-hit batch takes one child order for all its rays, near first when none of
+    // them has an end: a batch of only those, in both fillings, against the one-ray answers.
+    let open: Vec<Ray> = rays.iter().filter(|r| r.t_max == f32::INFINITY).copied().collect();
+    assert!(open.len() > 64, "{name}, {sname}: rays without an end to batch");
+    for old_occ in [false, true] {
+        let mut occ = vec![old_occ; open.len()];
+        accel.occluded_many(&open, &mut occ);
+        for (i, r) in open.iter().enumerate() {
+            assert_eq!(occ[i], accel.occluded(r), "{name}, {sname}: open batch any-hit of ray {i} {r:?}");
+        }
+    }
 }
 
 fn random_triangle(rng: &mut Rng, centre: Vec3, size: f32) -> [Vec3; 3] {

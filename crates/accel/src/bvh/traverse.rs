@@ -112,7 +112,7 @@ impl Bvh {
             BvhLayout::Wide8 => {
                 // The 8-wide walks check and prepare the ray themselves.
                 let mut v = block::Closest { best: None, t_max: ray.t_max };
-                self.kernel.walk::<C, _, true>(&self.wide8, &self.blocks, ray, self.test, &mut v, c);
+                self.kernel.walk::<C, _, true, true>(&self.wide8, &self.blocks, ray, self.test, &mut v, c);
                 v.best
             }
             BvhLayout::Wide4 | BvhLayout::Binary => self.closest_narrow(ray, c),
@@ -123,7 +123,12 @@ impl Bvh {
         match self.params.layout {
             BvhLayout::Wide8 => {
                 let mut v = block::Any { t_max: ray.t_max, found: false };
-                self.kernel.walk::<C, _, false>(&self.wide8, &self.blocks, ray, self.test, &mut v, c);
+                let (nodes, blocks) = (&self.wide8, &self.blocks);
+                if near_first(ray) {
+                    self.kernel.walk::<C, _, false, true>(nodes, blocks, ray, self.test, &mut v, c);
+                } else {
+                    self.kernel.walk::<C, _, false, false>(nodes, blocks, ray, self.test, &mut v, c);
+                }
                 v.found
             }
             BvhLayout::Wide4 | BvhLayout::Binary => self.any_narrow(ray, c),
@@ -146,7 +151,7 @@ impl Bvh {
                 *o = v.best;
             }
         };
-        self.kernel.batch::<C, _, true>(&self.wide8, &self.blocks, rays, self.test, make, done, c);
+        self.kernel.batch::<C, _, true, true>(&self.wide8, &self.blocks, rays, self.test, make, done, c);
     }
 
     /// Whether each ray hits anything, into `out`, as [`Bvh::closest_many`].
@@ -164,7 +169,14 @@ impl Bvh {
                 *o = v.found;
             }
         };
-        self.kernel.batch::<C, _, false>(&self.wide8, &self.blocks, rays, self.test, make, done, c);
+        // One order for the batch (a choice per ray at every node cost the shadow rays 1.5
+        // to 3 %): near first only if every ray wants it.
+        let (nodes, blocks) = (&self.wide8, &self.blocks);
+        if rays.iter().all(near_first) {
+            self.kernel.batch::<C, _, false, true>(nodes, blocks, rays, self.test, make, done, c);
+        } else {
+            self.kernel.batch::<C, _, false, false>(nodes, blocks, rays, self.test, make, done, c);
+        }
     }
 
     /// The closest hit in the binary or 4-wide layout. Out of line: inlined, its stack
@@ -201,4 +213,19 @@ impl Bvh {
             self.walk(&q, &mut Any { t_max: ray.t_max }, c)
         }
     }
+}
+
+/// Whether the 8-wide any-hit walk takes `ray`'s children near to far (by the node's order
+/// for the ray's octant, as the closest-hit walk does) rather than in slot order. A ray
+/// without an end (t_max = ∞: the visibility of a direction, a point-in-mesh test, a
+/// camera ray) nearly always hits something in a closed scene, and near first finds a hit
+/// in fewer nodes: on the bunny's primary and incoherent rays 2.4 → 2.2 and 4.8 → 4.4
+/// nodes and 2.0 → 1.8 and 5.6 → 5.2 primitives a ray, +5 % and +7 % Mrays/s (six
+/// alternating timed runs; the dragon's primary rays +2 to +3 %, its incoherent within
+/// noise). A ray with an end, a shadow ray toward a light, mostly reaches it: then every
+/// node it crosses is visited in any order, and slot order with the two-children step
+/// (`wide8_x86.rs`) is the cheaper walk.
+#[inline(always)]
+fn near_first(ray: &Ray) -> bool {
+    ray.t_max == f32::INFINITY
 }

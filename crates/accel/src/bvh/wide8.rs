@@ -444,11 +444,13 @@ impl Ray8 {
 
 /// The portable walk of the 8-wide tree. `ORDERED` walks find the closest hit: children
 /// are pushed far to near with their entry distances, and a popped child beyond the
-/// closest hit so far is skipped; unordered walks (any hit) push children in slot order
-/// and keep no distances. The SIMD walks visit the same nodes in the same order.
+/// closest hit so far is skipped; unordered walks (any hit) keep no distances. `NEAR`
+/// walks take children near to far by the node's order for the ray's octant (every
+/// closest-hit walk, and the any-hit walk of rays without an end: `traverse::near_first`),
+/// the others in slot order. The SIMD walks visit the same nodes in the same order.
 ///
 /// The ray is prepared here, not by the caller (an invalid ray meets nothing).
-pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool, const NEAR: bool>(
     nodes: &[Node8],
     blocks: &[Block],
     r: &Ray,
@@ -471,7 +473,7 @@ pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool>(
         } else {
             c.node();
             let n = &nodes[current as usize];
-            let order = if ORDERED { n.order[ray.octant] } else { 0x7654_3210 };
+            let order = if NEAR { n.order[ray.octant] } else { 0x7654_3210 };
             let mut next = None;
             for k in 0..8 {
                 let slot = (order >> (4 * k) & 15) as usize;
@@ -501,7 +503,7 @@ pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool>(
 /// The portable batch walk: each ray of `rays` walked on its own with a visitor made by
 /// `make`, handed to `done` with the ray's index.
 #[inline(always)]
-pub(super) fn batch<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+pub(super) fn batch<C: Counter, L: Leaves<C>, const ORDERED: bool, const NEAR: bool>(
     nodes: &[Node8],
     blocks: &[Block],
     rays: &[Ray],
@@ -512,7 +514,7 @@ pub(super) fn batch<C: Counter, L: Leaves<C>, const ORDERED: bool>(
 ) {
     for (i, r) in rays.iter().enumerate() {
         let mut v = make(r);
-        walk::<C, L, ORDERED>(nodes, blocks, r, test, &mut v, c);
+        walk::<C, L, ORDERED, NEAR>(nodes, blocks, r, test, &mut v, c);
         done(i, &v);
     }
 }
@@ -531,7 +533,7 @@ impl PortableKernel {
         Isa::Portable
     }
     #[inline(always)]
-    pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+    pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool, const NEAR: bool>(
         self,
         nodes: &[Node8],
         blocks: &[Block],
@@ -540,12 +542,12 @@ impl PortableKernel {
         v: &mut L,
         c: &mut C,
     ) {
-        walk::<C, L, ORDERED>(nodes, blocks, ray, test, v, c)
+        walk::<C, L, ORDERED, NEAR>(nodes, blocks, ray, test, v, c)
     }
     /// Each ray of `rays` walked on its own (see the x86 kernel's batch walk).
     #[inline(always)]
     #[allow(clippy::too_many_arguments, reason = "the batch walk's own arguments and the kernel")]
-    pub(super) fn batch<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+    pub(super) fn batch<C: Counter, L: Leaves<C>, const ORDERED: bool, const NEAR: bool>(
         self,
         nodes: &[Node8],
         blocks: &[Block],
@@ -555,7 +557,7 @@ impl PortableKernel {
         done: impl FnMut(usize, &L),
         c: &mut C,
     ) {
-        batch::<C, L, ORDERED>(nodes, blocks, rays, test, make, done, c);
+        batch::<C, L, ORDERED, NEAR>(nodes, blocks, rays, test, make, done, c);
     }
 }
 

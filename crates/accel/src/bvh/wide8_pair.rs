@@ -40,7 +40,7 @@ pub(super) struct Head<L> {
 /// `#[target_feature]` function (which cannot be `#[inline(always)]`) the step was a call
 /// with the walk's state in memory, 30 % more instructions than the one-ray walk.
 macro_rules! step8 {
-    ($h:expr, $refs:expr, $dist:expr, $nodes:expr, $blocks:expr, $c:expr, $ord:ident, $compress:ident) => {
+    ($h:expr, $refs:expr, $dist:expr, $nodes:expr, $blocks:expr, $c:expr, $ord:ident, $near:ident, $compress:ident) => {
         'step: {
             let (h, refs, dist) = ($h, $refs, $dist);
             let current = h.current;
@@ -79,7 +79,7 @@ macro_rules! step8 {
                     h.current = n.child[hits.trailing_zeros() as usize & 7];
                     break 'step true;
                 }
-                if !$ord && hits.count_ones() == 2 {
+                if !$near && hits.count_ones() == 2 {
                     let (lo, hi) =
                         (hits.trailing_zeros() as usize & 7, (31 - hits.leading_zeros()) as usize & 7);
                     let next = n.child[lo];
@@ -93,7 +93,7 @@ macro_rules! step8 {
                 }
                 if hits != 0 {
                     let shifts = _mm256_setr_epi32(0, 4, 8, 12, 16, 20, 24, 28);
-                    let order = if $ord { n.order[h.octant] } else { 0x7654_3210 };
+                    let order = if $near { n.order[h.octant] } else { 0x7654_3210 };
                     let perm = _mm256_srlv_epi32(_mm256_set1_epi32(order as i32), shifts);
                     let mask = _mm256_movemask_ps(_mm256_permutevar8x32_ps(hit, perm));
                     let idx = $compress(mask, perm);
@@ -115,7 +115,7 @@ macro_rules! step8 {
                         }
                     }
                     let last = 31 - mask.leading_zeros();
-                    h.current = n.child[(if $ord { order >> (4 * last) } else { last } & 7) as usize];
+                    h.current = n.child[(if $near { order >> (4 * last) } else { last } & 7) as usize];
                     h.sp = sp + mask.count_ones() as usize - 1;
                     if h.sp > 0 {
                         // SAFETY: 0 < sp ≤ STACK, entry sp - 1 written by this store or earlier.
@@ -174,7 +174,13 @@ macro_rules! pair8 {
         /// Walks every ray of `rays`, two at a time, handing each ray's visitor to `done`
         /// with its index once its walk ends.
         #[target_feature(enable = $features)]
-        pub(super) fn $batch<C: Counter, L: Leaves<C>, D: FnMut(usize, &L), const ORDERED: bool>(
+        pub(super) fn $batch<
+            C: Counter,
+            L: Leaves<C>,
+            D: FnMut(usize, &L),
+            const ORDERED: bool,
+            const NEAR: bool,
+        >(
             nodes: &[Node8],
             blocks: &[Block],
             rays: &[Ray],
@@ -216,22 +222,22 @@ macro_rules! pair8 {
             let mut live_a = refill(&mut a, &mut done);
             let mut live_b = refill(&mut b, &mut done);
             while live_a && live_b {
-                if !step8!(&mut a, &mut refs_a, &mut dist_a, nodes, blocks, c, ORDERED, $compress) {
+                if !step8!(&mut a, &mut refs_a, &mut dist_a, nodes, blocks, c, ORDERED, NEAR, $compress) {
                     done(a.index, &a.v);
                     live_a = refill(&mut a, &mut done);
                 }
-                if !step8!(&mut b, &mut refs_b, &mut dist_b, nodes, blocks, c, ORDERED, $compress) {
+                if !step8!(&mut b, &mut refs_b, &mut dist_b, nodes, blocks, c, ORDERED, NEAR, $compress) {
                     done(b.index, &b.v);
                     live_b = refill(&mut b, &mut done);
                 }
             }
             // One walk is left at most: no ray was there to start in the one that ended.
             if live_a {
-                while step8!(&mut a, &mut refs_a, &mut dist_a, nodes, blocks, c, ORDERED, $compress) {}
+                while step8!(&mut a, &mut refs_a, &mut dist_a, nodes, blocks, c, ORDERED, NEAR, $compress) {}
                 done(a.index, &a.v);
             }
             if live_b {
-                while step8!(&mut b, &mut refs_b, &mut dist_b, nodes, blocks, c, ORDERED, $compress) {}
+                while step8!(&mut b, &mut refs_b, &mut dist_b, nodes, blocks, c, ORDERED, NEAR, $compress) {}
                 done(b.index, &b.v);
             }
         }

@@ -78,7 +78,7 @@ macro_rules! walk8 {
     ($(#[$doc:meta])* $name:ident, $features:literal, $compress:ident) => {
         $(#[$doc])*
         #[target_feature(enable = $features)]
-        fn $name<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+        fn $name<C: Counter, L: Leaves<C>, const ORDERED: bool, const NEAR: bool>(
             nodes: &[Node8],
             blocks: &[Block],
             r: &Ray,
@@ -157,8 +157,8 @@ macro_rules! walk8 {
                         current = n.child[hits.trailing_zeros() as usize & 7];
                         continue;
                     }
-                    if !ORDERED && hits.count_ones() == 2 {
-                        // Two children hit, unordered: the higher slot is the next node and the
+                    if !NEAR && hits.count_ones() == 2 {
+                        // Two children hit, in slot order: the higher slot is the next node and the
                         // lower is pushed, as the compression below would order them.
                         let (lo, hi) = (hits.trailing_zeros() as usize & 7, (31 - hits.leading_zeros()) as usize & 7);
                         let next = n.child[lo];
@@ -171,7 +171,7 @@ macro_rules! walk8 {
                         continue;
                     }
                     if hits != 0 {
-                        let order = if ORDERED { n.order[ray.octant] } else { 0x7654_3210 };
+                        let order = if NEAR { n.order[ray.octant] } else { 0x7654_3210 };
                         // Lane k holds the order shifted right by 4k: slot k's field in its
                         // low bits and the later fields above, which no use reads (every use
                         // is a `vpermd` index, of which only the low three bits count).
@@ -195,9 +195,9 @@ macro_rules! walk8 {
                         // The nearest hit child is the last in the order: visit it now, leave
                         // the others on the stack.
                         let last = 31 - mask.leading_zeros();
-                        // Unordered, the slots are in order: the shift of the identity
+                        // In slot order: the shift of the identity
                         // order was not folded away (six instructions a node).
-                        current = n.child[(if ORDERED { order >> (4 * last) } else { last } & 7) as usize];
+                        current = n.child[(if NEAR { order >> (4 * last) } else { last } & 7) as usize];
                         sp += mask.count_ones() as usize - 1;
                         // The next to be popped, if it is a node: fetch the lines of its boxes
                         // while the nearest child is walked (+6 % incoherent closest, +10 %
@@ -268,7 +268,7 @@ impl Kernel {
 
     /// Walks the tree (see `wide8::walk` for what `ORDERED` means).
     #[inline(always)]
-    pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+    pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool, const NEAR: bool>(
         self,
         nodes: &[Node8],
         blocks: &[Block],
@@ -280,10 +280,12 @@ impl Kernel {
         match self.0 {
             // SAFETY: `Kernel::new` chose this set only where the CPU has AVX2, POPCNT, BMI1,
             // BMI2 and LZCNT (`Isa::available`).
-            Isa::Avx2 => unsafe { walk_avx2::<C, L, ORDERED>(nodes, blocks, ray, test, v, c) },
+            Isa::Avx2 => unsafe { walk_avx2::<C, L, ORDERED, NEAR>(nodes, blocks, ray, test, v, c) },
             // SAFETY: likewise for AVX-512 F and VL and the AVX2 walk's sets.
-            Isa::Avx512 => unsafe { walk_avx512::<C, L, ORDERED>(nodes, blocks, ray, test, v, c) },
-            Isa::Auto | Isa::Portable => super::wide8::walk::<C, L, ORDERED>(nodes, blocks, ray, test, v, c),
+            Isa::Avx512 => unsafe { walk_avx512::<C, L, ORDERED, NEAR>(nodes, blocks, ray, test, v, c) },
+            Isa::Auto | Isa::Portable => {
+                super::wide8::walk::<C, L, ORDERED, NEAR>(nodes, blocks, ray, test, v, c)
+            }
         }
     }
 
@@ -293,7 +295,7 @@ impl Kernel {
     /// the one [`Kernel::walk`] gives.
     #[inline(always)]
     #[allow(clippy::too_many_arguments, reason = "the batch walk's own arguments and the kernel")]
-    pub(super) fn batch<C: Counter, L: Leaves<C>, const ORDERED: bool>(
+    pub(super) fn batch<C: Counter, L: Leaves<C>, const ORDERED: bool, const NEAR: bool>(
         self,
         nodes: &[Node8],
         blocks: &[Block],
@@ -306,14 +308,18 @@ impl Kernel {
         match self.0 {
             // SAFETY: as in `walk`: the CPU has the AVX2 walk's sets.
             Isa::Avx2 => unsafe {
-                super::wide8_pair::batch_avx2::<C, L, _, ORDERED>(nodes, blocks, rays, test, make, done, c);
+                super::wide8_pair::batch_avx2::<C, L, _, ORDERED, NEAR>(
+                    nodes, blocks, rays, test, make, done, c,
+                );
             },
             // SAFETY: as in `walk`: the CPU has the AVX-512 walk's sets.
             Isa::Avx512 => unsafe {
-                super::wide8_pair::batch_avx512::<C, L, _, ORDERED>(nodes, blocks, rays, test, make, done, c);
+                super::wide8_pair::batch_avx512::<C, L, _, ORDERED, NEAR>(
+                    nodes, blocks, rays, test, make, done, c,
+                );
             },
             Isa::Auto | Isa::Portable => {
-                super::wide8::batch::<C, L, ORDERED>(nodes, blocks, rays, test, make, done, c)
+                super::wide8::batch::<C, L, ORDERED, NEAR>(nodes, blocks, rays, test, make, done, c)
             }
         }
     }
