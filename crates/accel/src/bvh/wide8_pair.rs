@@ -88,7 +88,7 @@ macro_rules! step8 {
                     unsafe { refs.get_unchecked_mut(h.sp).write(next) };
                     h.sp += 1;
                     h.current = n.child[hi];
-                    prefetch_boxes($nodes, next);
+                    prefetch_boxes($nodes, $blocks, next);
                     break 'step true;
                 }
                 if hits != 0 {
@@ -119,7 +119,9 @@ macro_rules! step8 {
                     h.sp = sp + mask.count_ones() as usize - 1;
                     if h.sp > 0 {
                         // SAFETY: 0 < sp ≤ STACK, entry sp - 1 written by this store or earlier.
-                        prefetch_boxes($nodes, unsafe { refs.get_unchecked(h.sp - 1).assume_init() });
+                        prefetch_boxes($nodes, $blocks, unsafe {
+                            refs.get_unchecked(h.sp - 1).assume_init()
+                        });
                     }
                     break 'step true;
                 }

@@ -58,18 +58,20 @@ pub(super) fn compress_avx512(mask: i32, idx: __m256i) -> __m256i {
     _mm256_maskz_compress_epi32(mask as u8, idx)
 }
 
-/// Fetches the first three lines (the boxes) of the node `r` refers to, if it is a node:
-/// the next one the walk will pop, while it walks the nearest child.
+/// Fetches the first three lines of what `r` refers to, the next entry the walk will pop,
+/// while it walks the nearest child: a node's boxes, or a leaf's first block (192 bytes,
+/// three lines too). Chosen without a branch: as a branch on the reference's kind it
+/// mispredicted 1.6 times a query on the bunny's incoherent rays (callgrind).
 #[target_feature(enable = "sse")]
 #[inline]
-pub(super) fn prefetch_boxes(nodes: &[Node8], r: u32) {
-    if r & LEAF == 0 {
-        // Prefetching reads nothing: an address past the nodes is harmless.
-        let p = nodes.as_ptr().wrapping_add(r as usize).cast::<i8>();
-        _mm_prefetch::<_MM_HINT_T0>(p);
-        _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
-        _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
-    }
+pub(super) fn prefetch_boxes(nodes: &[Node8], blocks: &[Block], r: u32) {
+    // Prefetching reads nothing: an address past the nodes or the blocks is harmless.
+    let node = nodes.as_ptr().wrapping_add(r as usize).cast::<i8>();
+    let block = blocks.as_ptr().wrapping_add((r & !LEAF) as usize).cast::<i8>();
+    let p = std::hint::select_unpredictable(r & LEAF == 0, node, block);
+    _mm_prefetch::<_MM_HINT_T0>(p);
+    _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+    _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(128));
 }
 
 /// Stamps out one walk per instruction set: the same body, compiled with each set's
@@ -167,7 +169,7 @@ macro_rules! walk8 {
                         unsafe { refs.get_unchecked_mut(sp).write(next) };
                         sp += 1;
                         current = n.child[hi];
-                        prefetch_boxes(nodes, next);
+                        prefetch_boxes(nodes, blocks, next);
                         continue;
                     }
                     if hits != 0 {
@@ -206,7 +208,7 @@ macro_rules! walk8 {
                         if sp > 0 {
                             // SAFETY: 0 < sp ≤ STACK, and entry sp - 1 was written by this store
                             // or an earlier one.
-                            prefetch_boxes(nodes, unsafe { refs.get_unchecked(sp - 1).assume_init() });
+                            prefetch_boxes(nodes, blocks, unsafe { refs.get_unchecked(sp - 1).assume_init() });
                         }
                         continue;
                     }
