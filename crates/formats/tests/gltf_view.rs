@@ -284,3 +284,42 @@ fn shadow_rays_pass_through_holes_too() {
         "an opaque screen's shadow: {shadowed} vs {lit}"
     );
 }
+
+/// The square with a black base colour and an emissive texture `info` (JSON) at factor
+/// 1, without lights: what the camera sees is the emission alone. Returns whether red is
+/// on the left (and blue on the right) and the file's warnings.
+fn emits_red_on_the_left(info: &str) -> (bool, Vec<String>) {
+    let material = format!(
+        r#"{{"pbrMetallicRoughness": {{"baseColorFactor": [0, 0, 0, 1]}}, "emissiveFactor": [1, 1, 1], "emissiveTexture": {info}}}"#
+    );
+    let loaded = parse_gltf(&square(&material, None, ""), Path::new("e.gltf")).unwrap();
+    let warnings = loaded.warnings.0.clone();
+    let film = render_small(loaded.builder);
+    let (left, right) = (mean(&film, 9, 14), mean(&film, 18, 23));
+    let red = |c: Vec3| c.x > 0.5 && c.x > 4.0 * c.z;
+    let blue = |c: Vec3| c.z > 0.5 && c.z > 4.0 * c.x;
+    match (red(left) && blue(right), blue(left) && red(right)) {
+        (true, false) => (true, warnings),
+        (false, true) => (false, warnings),
+        _ => panic!("{info}: left {left}, right {right}"),
+    }
+}
+
+#[test]
+fn an_emissive_texture_shows_through_its_own_transform() {
+    // glTF 2.0 §3.9.2: emission = emissiveFactor × the texture (red left, blue right).
+    let (red_left, warnings) = emits_red_on_the_left(r#"{"index": 0}"#);
+    assert!(red_left && warnings.is_empty(), "{warnings:?}");
+    let mirrored =
+        r#"{"index": 0, "extensions": {"KHR_texture_transform": {"offset": [1, 0], "scale": [-1, 1]}}}"#;
+    assert!(!emits_red_on_the_left(mirrored).0, "its KHR_texture_transform applies");
+    // The primitives hold one coordinate set: another is read as it, with a warning.
+    let (red_left, warnings) = emits_red_on_the_left(r#"{"index": 0, "texCoord": 1}"#);
+    assert!(red_left, "TEXCOORD_1 is not read");
+    assert_eq!(
+        warnings,
+        [
+            "e.gltf: material \"glTF material 0\": the emissive texture's TEXCOORD_1 is not read; it uses the base colour's TEXCOORD_0"
+        ]
+    );
+}

@@ -162,7 +162,10 @@ impl<'a> Whitted<'a> {
 
         let mut l = Vec3::ZERO;
         if front || mat.emission_two_sided {
-            l += mat.emission;
+            l += match &mat.emission_map {
+                Some(map) => map.evaluate(si.uv, si.p),
+                None => mat.emission,
+            };
         }
         // The vertex colour (1 without) multiplies the diffuse texture (glTF's base colour).
         let lobes = Lobes::of(mat, mat.diffuse.evaluate(si.uv, si.p) * si.colour);

@@ -64,7 +64,8 @@ pub use instance::TwoLevel;
 pub use integrator::{CountedQueries, PlainQueries, Queries, RayCounts, Whitted};
 pub use light::{Light, PreparedLight};
 pub use material::{
-    AlphaMask, Dielectric, Material, MaterialId, MirrorFresnel, Mix, Roughness, roughness_exponent,
+    AlphaMask, Dielectric, EmissionMap, Material, MaterialId, MirrorFresnel, Mix, Roughness,
+    roughness_exponent,
 };
 pub use mesh::Mesh;
 pub use metal_rough::MetalRough;

@@ -4,7 +4,7 @@ use crate::error::SceneError;
 use crate::metal_rough::MetalRough;
 use crate::normal_map::NormalMap;
 use crate::texture::Texture;
-use glam::Vec3;
+use glam::{Affine2, Vec2, Vec3};
 
 /// The index of a material in a scene.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -151,6 +151,11 @@ pub struct Material {
     pub dielectric: Option<Dielectric>,
     /// Emitted radiance, from the front face.
     pub emission: Vec3,
+    /// A texture of emitted radiance that replaces `emission` where it is set (glTF's
+    /// `emissiveTexture`, tinted by the emissive factor and strength), read at the
+    /// surface's uv through `uv_from_surface`. What camera and specular rays see: an
+    /// emissive glTF material lights nothing (as in viewers without global illumination).
+    pub emission_map: Option<EmissionMap>,
     /// Whether `emission` also leaves the back face (pbrt's `twosided` area lights).
     pub emission_two_sided: bool,
     /// glTF's metallic-roughness model: when set, the diffuse texture is the base colour
@@ -162,6 +167,24 @@ pub struct Material {
     /// When set, the surface is one of two other materials at each point and this
     /// material's own terms are not used (see [`Mix`]).
     pub mix: Option<Mix>,
+}
+
+/// An emission texture and where it reads the surface's coordinates (see
+/// [`Material::emission_map`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EmissionMap {
+    /// The emitted radiance: the texture times its tint.
+    pub texture: Texture,
+    /// The texture's coordinates from the surface's uv.
+    pub uv_from_surface: Affine2,
+}
+
+impl EmissionMap {
+    /// The emitted radiance at (`uv`, `p`).
+    #[must_use]
+    pub fn evaluate(&self, uv: Vec2, p: Vec3) -> Vec3 {
+        self.texture.evaluate(self.uv_from_surface.transform_point2(uv), p)
+    }
 }
 
 impl Default for Material {
@@ -180,6 +203,7 @@ impl Default for Material {
             mirror_fresnel: MirrorFresnel::None,
             dielectric: None,
             emission: Vec3::ZERO,
+            emission_map: None,
             emission_two_sided: false,
             metal_rough: None,
             alpha_mask: None,

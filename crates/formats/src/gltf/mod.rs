@@ -18,8 +18,8 @@ use std::path::Path;
 use std::sync::Arc;
 use whitted_geom::Aabb;
 use whitted_render::{
-    AlphaMask, Bitangent, Camera, Dielectric, Image, Light, Material, MaterialId, Mesh, MetalRough,
-    MirrorFresnel, NormalMap, Projection, PrototypeId, SceneBuilder, Texture,
+    AlphaMask, Bitangent, Camera, Dielectric, EmissionMap, Image, Light, Material, MaterialId, Mesh,
+    MetalRough, MirrorFresnel, NormalMap, Projection, PrototypeId, SceneBuilder, Texture,
 };
 
 /// The most vertices or indices a glTF primitive may have: checked before reading, as
@@ -496,6 +496,7 @@ fn material(
     }
     let [er, eg, eb] = m.emissive_factor();
     let emission = Vec3::new(er, eg, eb) * m.emissive_strength().unwrap_or(1.0);
+    let emission_map = emission_map(m, emission, textures, warnings, path);
     let transmission = m.transmission().map_or(0.0, |t| t.transmission_factor().clamp(0.0, 1.0));
     if transmission > 0.0 {
         let ior = m.ior().unwrap_or(1.5).max(1.0);
@@ -509,6 +510,7 @@ fn material(
             mirror_fresnel: MirrorFresnel::None,
             dielectric: Some(Dielectric { ior, transmit: base * transmission, absorption: Vec3::ZERO }),
             emission,
+            emission_map,
             emission_two_sided: false,
             metal_rough: None,
             alpha_mask: None,
@@ -528,6 +530,7 @@ fn material(
         mirror_fresnel: MirrorFresnel::None,
         dielectric: None,
         emission,
+        emission_map,
         emission_two_sided: false,
         metal_rough: Some(mr),
         alpha_mask: None,
@@ -536,6 +539,46 @@ fn material(
         bump: None,
         normal_map: None,
     }
+}
+
+/// `emissiveTexture` (glTF 2.0 spec, §3.9.2: emission = emissiveFactor × the texture's
+/// sRGB-decoded colour, × `KHR_materials_emissive_strength`), read at the coordinates the
+/// primitives hold (the base colour texture's, see `texcoord.rs`) through its own
+/// `KHR_texture_transform`. An emissive texture on another set than those reads them,
+/// with a warning; one whose image cannot be decoded leaves the factor alone, also with a
+/// warning. `None` without a texture or with a black factor (nothing to emit).
+fn emission_map(
+    m: &gltf::Material<'_>,
+    emission: Vec3,
+    textures: &[Option<Arc<Image>>],
+    warnings: &mut Warnings,
+    path: &Path,
+) -> Option<EmissionMap> {
+    let info = m.emissive_texture()?;
+    if emission == Vec3::ZERO {
+        return None;
+    }
+    let name = m.name().map_or_else(|| format!("glTF material {}", m.index().unwrap_or(0)), str::to_owned);
+    let Some(image) = textures.get(info.texture().source().index()).cloned().flatten() else {
+        warnings.push(format!(
+            "{}: material \"{name}\": the emissive texture's image cannot be decoded; the emissive factor alone is used",
+            path.display()
+        ));
+        return None;
+    };
+    let (own, mesh) = (texcoord::UvMap::of_info(&info), texcoord::UvMap::of(m));
+    if own.set != mesh.set {
+        warnings.push(format!(
+            "{}: material \"{name}\": the emissive texture's TEXCOORD_{} is not read; it uses the base colour's TEXCOORD_{}",
+            path.display(),
+            own.set,
+            mesh.set
+        ));
+    }
+    Some(EmissionMap {
+        texture: Texture::Image { image, tint: emission, scale: Vec2::ONE },
+        uv_from_surface: own.relative_to(&mesh),
+    })
 }
 
 /// `normalTexture` as a tangent-space normal map (glTF 2.0 spec, §3.9.3): its linear

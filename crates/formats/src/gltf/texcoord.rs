@@ -26,17 +26,21 @@ impl UvMap {
     /// texture's, else its normal texture's, else the identity on set 0.
     pub(crate) fn of(m: &gltf::Material<'_>) -> Self {
         match m.pbr_metallic_roughness().base_color_texture() {
-            Some(info) => {
-                let mut map = Self { set: info.tex_coord(), ..Self::default() };
-                if let Some(t) = info.texture_transform() {
-                    map = Self::transform(t.offset(), t.rotation(), t.scale());
-                    // The extension's texCoord overrides the texture's (KHR_texture_transform).
-                    map.set = t.tex_coord().unwrap_or(info.tex_coord());
-                }
-                map
-            }
+            Some(info) => Self::of_info(&info),
             None => m.normal_texture().map_or_else(Self::default, |n| Self::of_normal(&n)),
         }
+    }
+
+    /// The map of a texture info (a base colour or an emissive texture): its `texCoord`
+    /// and its `KHR_texture_transform`.
+    pub(crate) fn of_info(info: &gltf::texture::Info<'_>) -> Self {
+        let mut map = Self { set: info.tex_coord(), ..Self::default() };
+        if let Some(t) = info.texture_transform() {
+            map = Self::transform(t.offset(), t.rotation(), t.scale());
+            // The extension's texCoord overrides the texture's (KHR_texture_transform).
+            map.set = t.tex_coord().unwrap_or(info.tex_coord());
+        }
+        map
     }
 
     /// The map of a normal texture: its `texCoord` and its `KHR_texture_transform` (read

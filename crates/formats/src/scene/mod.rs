@@ -450,6 +450,7 @@ impl Loader<'_> {
             mirror_fresnel,
             dielectric,
             emission: m.emission.map_or(Vec3::ZERO, |c| c.0),
+            emission_map: None,
             emission_two_sided: false,
             metal_rough: None,
             alpha_mask: None,
