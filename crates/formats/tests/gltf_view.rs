@@ -313,13 +313,21 @@ fn an_emissive_texture_shows_through_its_own_transform() {
     let mirrored =
         r#"{"index": 0, "extensions": {"KHR_texture_transform": {"offset": [1, 0], "scale": [-1, 1]}}}"#;
     assert!(!emits_red_on_the_left(mirrored).0, "its KHR_texture_transform applies");
-    // The primitives hold one coordinate set: another is read as it, with a warning.
+    // Another set than the base colour's (here none: set 0) is read as the second set:
+    // TEXCOORD_1 runs right to left, and its transform applies on it.
     let (red_left, warnings) = emits_red_on_the_left(r#"{"index": 0, "texCoord": 1}"#);
-    assert!(red_left, "TEXCOORD_1 is not read");
-    assert_eq!(
-        warnings,
-        [
-            "e.gltf: material \"glTF material 0\": the emissive texture's TEXCOORD_1 is not read; it uses the base colour's TEXCOORD_0"
-        ]
+    assert!(!red_left && warnings.is_empty(), "TEXCOORD_1 is read: {warnings:?}");
+    let second_mirrored = r#"{"index": 0, "texCoord": 1, "extensions": {"KHR_texture_transform": {"offset": [1, 0], "scale": [-1, 1]}}}"#;
+    assert!(emits_red_on_the_left(second_mirrored).0, "mirrored twice");
+    // A base colour texture on set 0 and an emission on set 1: each reads its own.
+    let both = r#"{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}, "emissiveFactor": [1, 1, 1], "emissiveTexture": {"index": 0, "texCoord": 1}}"#;
+    let loaded = parse_gltf(&square(both, None, ""), Path::new("b.gltf")).unwrap();
+    assert!(loaded.warnings.0.is_empty(), "{:?}", loaded.warnings);
+    // No light: what is seen is the emission, which reads set 1 (blue on the left).
+    let film = render_small(loaded.builder);
+    let (left, right) = (mean(&film, 9, 14), mean(&film, 18, 23));
+    assert!(
+        left.z > 0.5 && left.z > 4.0 * left.x && right.x > 0.5 && right.x > 4.0 * right.z,
+        "{left} {right}"
     );
 }

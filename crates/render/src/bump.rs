@@ -96,6 +96,7 @@ pub(crate) fn plane_point(uv: Vec2) -> SurfaceInteraction {
         ng: Vec3::Z,
         ns: Vec3::Z,
         uv,
+        uv1: uv,
         colour: Vec3::ONE,
         material: crate::material::MaterialId(0),
         prim: 0,

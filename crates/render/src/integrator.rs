@@ -163,7 +163,7 @@ impl<'a> Whitted<'a> {
         let mut l = Vec3::ZERO;
         if front || mat.emission_two_sided {
             l += match &mat.emission_map {
-                Some(map) => map.evaluate(si.uv, si.p),
+                Some(map) => map.evaluate(si.uv, si.uv1, si.p),
                 None => mat.emission,
             };
         }

@@ -175,15 +175,20 @@ pub struct Material {
 pub struct EmissionMap {
     /// The emitted radiance: the texture times its tint.
     pub texture: Texture,
-    /// The texture's coordinates from the surface's uv.
+    /// The texture's coordinates from the surface's uv (of the second set with
+    /// `second_set`).
     pub uv_from_surface: Affine2,
+    /// Whether the texture reads the surface's second set of coordinates (`Mesh::uvs1`).
+    pub second_set: bool,
 }
 
 impl EmissionMap {
-    /// The emitted radiance at (`uv`, `p`).
+    /// The emitted radiance at a point with coordinates `uv` and `uv1` (the two sets) and
+    /// position `p`.
     #[must_use]
-    pub fn evaluate(&self, uv: Vec2, p: Vec3) -> Vec3 {
-        self.texture.evaluate(self.uv_from_surface.transform_point2(uv), p)
+    pub fn evaluate(&self, uv: Vec2, uv1: Vec2, p: Vec3) -> Vec3 {
+        let at = if self.second_set { uv1 } else { uv };
+        self.texture.evaluate(self.uv_from_surface.transform_point2(at), p)
     }
 }
 

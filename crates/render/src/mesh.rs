@@ -13,6 +13,10 @@ pub struct Mesh {
     pub normals: Vec<Vec3>,
     /// Per-vertex texture coordinates: empty, or one per position.
     pub uvs: Vec<Vec2>,
+    /// A second set of per-vertex texture coordinates, for a texture that reads another
+    /// set than `uvs` (a glTF emissive texture on another `TEXCOORD_n` than the base
+    /// colour's): empty, or one per position.
+    pub uvs1: Vec<Vec2>,
     /// Per-vertex colours (linear RGB) multiplying the material's diffuse texture (glTF's
     /// `COLOR_0`): empty, or one per position.
     pub colours: Vec<Vec3>,
@@ -52,6 +56,12 @@ impl Mesh {
             return Err(SceneError::Geometry(format!(
                 "mesh has {} texture coordinates for {n} vertices",
                 self.uvs.len()
+            )));
+        }
+        if !self.uvs1.is_empty() && self.uvs1.len() != n {
+            return Err(SceneError::Geometry(format!(
+                "mesh has {} second texture coordinates for {n} vertices",
+                self.uvs1.len()
             )));
         }
         if !self.colours.is_empty() && self.colours.len() != n {
@@ -133,6 +143,7 @@ impl Mesh {
             positions: vec![corner, corner + edge_u, corner + edge_u + edge_v, corner + edge_v],
             normals: Vec::new(),
             uvs: vec![Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(1.0, 1.0), Vec2::new(0.0, 1.0)],
+            uvs1: Vec::new(),
             colours: Vec::new(),
             tangents: Vec::new(),
             indices: vec![[0, 1, 2], [0, 2, 3]],

@@ -307,6 +307,7 @@ impl Scene {
                 ng: n,
                 ns: n,
                 uv,
+                uv1: uv,
                 colour: Vec3::ONE,
                 material: self.sphere_materials[index as usize],
                 prim: hit.prim,

@@ -21,6 +21,8 @@ pub struct SurfaceInteraction {
     pub ns: Vec3,
     /// Texture coordinates.
     pub uv: Vec2,
+    /// The second set of texture coordinates (`Mesh::uvs1`; `uv` for a mesh without).
+    pub uv1: Vec2,
     /// The interpolated vertex colour, multiplying the diffuse texture (1 without).
     pub colour: Vec3,
     /// The material.
@@ -145,12 +147,14 @@ impl MeshSet {
         } else {
             w * mesh.uvs[i0] + u * mesh.uvs[i1] + v * mesh.uvs[i2]
         };
+        let uv1 =
+            if mesh.uvs1.is_empty() { uv } else { w * mesh.uvs1[i0] + u * mesh.uvs1[i1] + v * mesh.uvs1[i2] };
         let colour = if mesh.colours.is_empty() {
             Vec3::ONE
         } else {
             w * mesh.colours[i0] + u * mesh.colours[i1] + v * mesh.colours[i2]
         };
-        SurfaceInteraction { p, ng, ns, uv, colour, material: mesh.material(local), prim: hit.prim }
+        SurfaceInteraction { p, ng, ns, uv, uv1, colour, material: mesh.material(local), prim: hit.prim }
     }
 
     /// ∂p/∂u and ∂p/∂v of triangle `prim` (one of these meshes' triangles), for the uv

@@ -179,6 +179,9 @@ fn weld_or_split(mesh: &mut Mesh, tangents: &[Vec4]) -> Result<(), SceneError> {
         mesh.positions.push(mesh.positions[i]);
         mesh.normals.push(mesh.normals[i]);
         mesh.uvs.push(mesh.uvs[i]);
+        if !mesh.uvs1.is_empty() {
+            mesh.uvs1.push(mesh.uvs1[i]);
+        }
         if !mesh.colours.is_empty() {
             mesh.colours.push(mesh.colours[i]);
         }

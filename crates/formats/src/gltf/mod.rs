@@ -369,7 +369,8 @@ impl Nodes<'_> {
             }
             let m = prim.material().index().map_or(self.default, |i| self.materials[i]);
             let uv_map = texcoord::UvMap::of(&prim.material());
-            out.push(primitive(&prim, self.buffers, m, &uv_map, path)?);
+            let second = texcoord::UvMap::second_set(&prim.material());
+            out.push(primitive(&prim, self.buffers, m, &uv_map, second, path)?);
         }
         Ok(out)
     }
@@ -542,11 +543,12 @@ fn material(
 }
 
 /// `emissiveTexture` (glTF 2.0 spec, §3.9.2: emission = emissiveFactor × the texture's
-/// sRGB-decoded colour, × `KHR_materials_emissive_strength`), read at the coordinates the
-/// primitives hold (the base colour texture's, see `texcoord.rs`) through its own
-/// `KHR_texture_transform`. An emissive texture on another set than those reads them,
-/// with a warning; one whose image cannot be decoded leaves the factor alone, also with a
-/// warning. `None` without a texture or with a black factor (nothing to emit).
+/// sRGB-decoded colour, × `KHR_materials_emissive_strength`), read through its own
+/// `KHR_texture_transform` at the coordinates the primitives hold (the base colour
+/// texture's, see `texcoord.rs`), or on another `TEXCOORD_n` at the second set they then
+/// hold too (`Mesh::uvs1`; a primitive without that set reads its first). One whose image
+/// cannot be decoded leaves the factor alone, with a warning. `None` without a texture
+/// or with a black factor (nothing to emit).
 fn emission_map(
     m: &gltf::Material<'_>,
     emission: Vec3,
@@ -567,17 +569,14 @@ fn emission_map(
         return None;
     };
     let (own, mesh) = (texcoord::UvMap::of_info(&info), texcoord::UvMap::of(m));
-    if own.set != mesh.set {
-        warnings.push(format!(
-            "{}: material \"{name}\": the emissive texture's TEXCOORD_{} is not read; it uses the base colour's TEXCOORD_{}",
-            path.display(),
-            own.set,
-            mesh.set
-        ));
-    }
+    // On another set than the primitives' own, the texture reads the second set they then
+    // hold (`Mesh::uvs1`, stored without a transform).
+    let second_set = own.set != mesh.set;
+    let from = if second_set { texcoord::UvMap::identity(own.set) } else { mesh };
     Some(EmissionMap {
         texture: Texture::Image { image, tint: emission, scale: Vec2::ONE },
-        uv_from_surface: own.relative_to(&mesh),
+        uv_from_surface: own.relative_to(&from),
+        second_set,
     })
 }
 
@@ -631,6 +630,7 @@ fn primitive(
     buffers: &[gltf::buffer::Data],
     material: MaterialId,
     uv_map: &texcoord::UvMap,
+    second: Option<u32>,
     path: &Path,
 ) -> Result<Mesh, FormatError> {
     let reader = p.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
@@ -650,6 +650,15 @@ fn primitive(
         .read_tex_coords(uv_map.set)
         .map(|t| t.into_f32().map(|uv| uv_map.apply(uv)).collect())
         .unwrap_or_default();
+    // The second set a texture reads (`texcoord::UvMap::second_set`), as glTF has it but
+    // with v flipped (the texture's own transform applies when it is read).
+    let uvs1: Vec<Vec2> = second
+        .and_then(|set| reader.read_tex_coords(set))
+        .map(|t| {
+            let identity = texcoord::UvMap::identity(second.unwrap_or(0));
+            t.into_f32().map(|uv| identity.apply(uv)).collect()
+        })
+        .unwrap_or_default();
     // TANGENT: xyz a unit tangent, w = ±1 the bitangent's sign (glTF 2.0 spec, §3.7.2.1);
     // kept only where a normal texture uses them.
     let tangents: Vec<Vec4> = match reader.read_tangents() {
@@ -659,7 +668,8 @@ fn primitive(
     // COLOR_0 multiplies the base colour (glTF 2.0 spec, §3.7.2 and §3.9.2); alpha is not used.
     let colours: Vec<Vec3> =
         reader.read_colors(0).map(|c| c.into_rgb_f32().map(Vec3::from).collect()).unwrap_or_default();
-    if [normals.len(), uvs.len(), colours.len(), tangents.len()].iter().any(|&k| k != 0 && k != n) {
+    if [normals.len(), uvs.len(), uvs1.len(), colours.len(), tangents.len()].iter().any(|&k| k != 0 && k != n)
+    {
         return Err(bad(
             path,
             format!(
@@ -679,7 +689,8 @@ fn primitive(
         return Err(bad(path, format!("index {i} is out of range (the primitive has {n} vertices)")));
     }
     let indices = flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    let mut mesh = Mesh { positions, normals, uvs, colours, tangents, indices, materials: vec![material] };
+    let mut mesh =
+        Mesh { positions, normals, uvs, uvs1, colours, tangents, indices, materials: vec![material] };
     if mesh.normals.is_empty() {
         mesh.compute_vertex_normals();
     }

@@ -31,6 +31,19 @@ impl UvMap {
         }
     }
 
+    /// The identity on `TEXCOORD_set`: how a mesh's second coordinate set is stored
+    /// (`Mesh::uvs1`), for a texture to map through its own transform.
+    pub(crate) fn identity(set: u32) -> Self {
+        Self { set, ..Self::default() }
+    }
+
+    /// The set a material's emissive texture reads when it is another than the one the
+    /// primitives hold (`of`), which then go into `Mesh::uvs1`.
+    pub(crate) fn second_set(m: &gltf::Material<'_>) -> Option<u32> {
+        let own = Self::of_info(&m.emissive_texture()?).set;
+        (own != Self::of(m).set).then_some(own)
+    }
+
     /// The map of a texture info (a base colour or an emissive texture): its `texCoord`
     /// and its `KHR_texture_transform`.
     pub(crate) fn of_info(info: &gltf::texture::Info<'_>) -> Self {

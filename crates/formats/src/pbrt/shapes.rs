@@ -136,6 +136,7 @@ impl Reader {
                     tangents: Vec::new(),
                     indices: s.indices,
                     uvs: Vec::new(),
+                    uvs1: Vec::new(),
                     materials: vec![self.attrs.material],
                 }
             }
@@ -229,6 +230,7 @@ impl Reader {
             positions,
             normals,
             uvs,
+            uvs1: Vec::new(),
             colours: Vec::new(),
             tangents: Vec::new(),
             indices,
