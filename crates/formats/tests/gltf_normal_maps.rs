@@ -101,22 +101,10 @@ fn square_with(
     .into_bytes()
 }
 
-/// The mean of the middle 8×8 pixels (all on the square) of a 16×16 render.
+/// The mean red of the middle 8×8 pixels (all on the square) of a 16×16 render.
 fn brightness(doc: &[u8]) -> f32 {
-    let mut b: SceneBuilder = parse_gltf(doc, Path::new("n.gltf")).unwrap().builder;
-    b.film.width = 16;
-    b.film.height = 16;
-    b.film.samples_per_pixel = 1;
-    let scene = b.build().unwrap();
-    let accel = scene.build_accel(AccelKind::Bvh, &BuildParams::default());
-    let film = render(&scene, accel.as_ref(), &RenderOptions::default(), &|_| {}).unwrap().0;
-    let mut sum = 0.0;
-    for y in 4..12 {
-        for x in 4..12 {
-            sum += film.pixel(x, y).x;
-        }
-    }
-    sum / 64.0
+    let p = pixels(doc);
+    (4..12).flat_map(|y| (4..12).map(move |x| (x, y))).map(|(x, y)| p[16 * y + x].x).sum::<f32>() / 64.0
 }
 
 const RIGHT: Vec3 = Vec3::new(0.6, 0.0, 0.8);

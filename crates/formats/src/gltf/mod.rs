@@ -481,7 +481,7 @@ fn material(
         metallic: finite_or(pbr.metallic_factor(), 1.0).clamp(0.0, 1.0),
         roughness: finite_or(pbr.roughness_factor(), 1.0).clamp(0.0, 1.0),
     };
-    let name = m.name().map_or_else(|| format!("glTF material {}", m.index().unwrap_or(0)), str::to_owned);
+    let name = material_name(m);
     let diffuse = match pbr
         .base_color_texture()
         .and_then(|t| textures.get(t.texture().source().index()).cloned().flatten())
@@ -560,14 +560,8 @@ fn emission_map(
     if emission == Vec3::ZERO {
         return None;
     }
-    let name = m.name().map_or_else(|| format!("glTF material {}", m.index().unwrap_or(0)), str::to_owned);
-    let Some(image) = textures.get(info.texture().source().index()).cloned().flatten() else {
-        warnings.push(format!(
-            "{}: material \"{name}\": the emissive texture's image cannot be decoded; the emissive factor alone is used",
-            path.display()
-        ));
-        return None;
-    };
+    let what = "the emissive texture's image cannot be decoded; the emissive factor alone is used";
+    let image = decoded(textures, info.texture().source().index(), m, what, warnings, path)?;
     let (own, mesh) = (texcoord::UvMap::of_info(&info), texcoord::UvMap::of(m));
     // On another set than the primitives' own, the texture reads the second set they then
     // hold (`Mesh::uvs1`, stored without a transform).
@@ -592,14 +586,9 @@ fn normal_map(
     path: &Path,
 ) -> Option<NormalMap> {
     let n = m.normal_texture()?;
-    let name = m.name().map_or_else(|| format!("glTF material {}", m.index().unwrap_or(0)), str::to_owned);
-    let Some(image) = images.get(n.texture().source().index()).cloned().flatten() else {
-        warnings.push(format!(
-            "{}: material \"{name}\": the normal texture's image cannot be decoded; not applied",
-            path.display()
-        ));
-        return None;
-    };
+    let what = "the normal texture's image cannot be decoded; not applied";
+    let image = decoded(images, n.texture().source().index(), m, what, warnings, path)?;
+    let name = material_name(m);
     let (own, mesh) = (texcoord::UvMap::of_normal(&n), texcoord::UvMap::of(m));
     if own.set != mesh.set {
         warnings.push(format!(
@@ -615,6 +604,28 @@ fn normal_map(
         uv_from_surface: own.relative_to(&mesh),
         bitangent: Bitangent::Handed,
     })
+}
+
+/// Image `index` of `images` (those that decoded), or `None` with the warning `what`
+/// about material `m`.
+fn decoded(
+    images: &[Option<Arc<Image>>],
+    index: usize,
+    m: &gltf::Material<'_>,
+    what: &str,
+    warnings: &mut Warnings,
+    path: &Path,
+) -> Option<Arc<Image>> {
+    let image = images.get(index).cloned().flatten();
+    if image.is_none() {
+        warnings.push(format!("{}: material \"{}\": {what}", path.display(), material_name(m)));
+    }
+    image
+}
+
+/// The material's name for messages: its own, else its index.
+fn material_name(m: &gltf::Material<'_>) -> String {
+    m.name().map_or_else(|| format!("glTF material {}", m.index().unwrap_or(0)), str::to_owned)
 }
 
 /// `x`, or `default` if it is not finite.
