@@ -88,11 +88,8 @@ pub fn take<T: Column>(n: usize) -> Vec<T> {
     drop(shelf);
     match item.map(T::unwrap) {
         Some(Ok(mut v)) => {
-            if v.len() >= n {
-                v.truncate(n);
-            } else {
-                v.resize(n, T::default());
-            }
+            // Within its capacity: truncated, or the values past its length set.
+            v.resize(n, T::default());
             v
         }
         _ => vec![T::default(); n],

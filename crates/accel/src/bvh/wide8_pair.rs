@@ -9,7 +9,7 @@
 
 use super::block::{Block, Leaves};
 use super::wide8::{LEAF, Node8, Ray8, STACK};
-use super::wide8_x86::{compress_avx2, compress_avx512, prefetch_boxes};
+use super::wide8_x86::{compress_avx2, compress_avx512, prefetch_next};
 use crate::counters::Counter;
 use crate::primitive::LeafRay;
 use std::arch::x86_64::*;
@@ -88,7 +88,7 @@ macro_rules! step8 {
                     unsafe { refs.get_unchecked_mut(h.sp).write(next) };
                     h.sp += 1;
                     h.current = n.child[hi];
-                    prefetch_boxes($nodes, $blocks, next);
+                    prefetch_next($nodes, $blocks, next);
                     break 'step true;
                 }
                 if hits != 0 {
@@ -119,9 +119,7 @@ macro_rules! step8 {
                     h.sp = sp + mask.count_ones() as usize - 1;
                     if h.sp > 0 {
                         // SAFETY: 0 < sp ≤ STACK, entry sp - 1 written by this store or earlier.
-                        prefetch_boxes($nodes, $blocks, unsafe {
-                            refs.get_unchecked(h.sp - 1).assume_init()
-                        });
+                        prefetch_next($nodes, $blocks, unsafe { refs.get_unchecked(h.sp - 1).assume_init() });
                     }
                     break 'step true;
                 }

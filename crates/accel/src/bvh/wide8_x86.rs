@@ -64,7 +64,7 @@ pub(super) fn compress_avx512(mask: i32, idx: __m256i) -> __m256i {
 /// mispredicted 1.6 times a query on the bunny's incoherent rays (callgrind).
 #[target_feature(enable = "sse")]
 #[inline]
-pub(super) fn prefetch_boxes(nodes: &[Node8], blocks: &[Block], r: u32) {
+pub(super) fn prefetch_next(nodes: &[Node8], blocks: &[Block], r: u32) {
     // Prefetching reads nothing: an address past the nodes or the blocks is harmless.
     let node = nodes.as_ptr().wrapping_add(r as usize).cast::<i8>();
     let block = blocks.as_ptr().wrapping_add((r & !LEAF) as usize).cast::<i8>();
@@ -169,7 +169,7 @@ macro_rules! walk8 {
                         unsafe { refs.get_unchecked_mut(sp).write(next) };
                         sp += 1;
                         current = n.child[hi];
-                        prefetch_boxes(nodes, blocks, next);
+                        prefetch_next(nodes, blocks, next);
                         continue;
                     }
                     if hits != 0 {
@@ -197,8 +197,8 @@ macro_rules! walk8 {
                         // The nearest hit child is the last in the order: visit it now, leave
                         // the others on the stack.
                         let last = 31 - mask.leading_zeros();
-                        // In slot order: the shift of the identity
-                        // order was not folded away (six instructions a node).
+                        // In slot order, the slot itself: the shift of the identity order was
+                        // not folded away (six instructions a node).
                         current = n.child[(if NEAR { order >> (4 * last) } else { last } & 7) as usize];
                         sp += mask.count_ones() as usize - 1;
                         // The next to be popped, if it is a node: fetch the lines of its boxes
@@ -208,7 +208,7 @@ macro_rules! walk8 {
                         if sp > 0 {
                             // SAFETY: 0 < sp ≤ STACK, and entry sp - 1 was written by this store
                             // or an earlier one.
-                            prefetch_boxes(nodes, blocks, unsafe { refs.get_unchecked(sp - 1).assume_init() });
+                            prefetch_next(nodes, blocks, unsafe { refs.get_unchecked(sp - 1).assume_init() });
                         }
                         continue;
                     }
@@ -268,7 +268,7 @@ impl Kernel {
         self.0
     }
 
-    /// Walks the tree (see `wide8::walk` for what `ORDERED` means).
+    /// Walks the tree (see `wide8::walk` for what `ORDERED` and `NEAR` mean).
     #[inline(always)]
     pub(super) fn walk<C: Counter, L: Leaves<C>, const ORDERED: bool, const NEAR: bool>(
         self,

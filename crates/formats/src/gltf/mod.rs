@@ -562,15 +562,15 @@ fn emission_map(
     }
     let what = "the emissive texture's image cannot be decoded; the emissive factor alone is used";
     let image = decoded(textures, info.texture().source().index(), m, what, warnings, path)?;
-    let (own, mesh) = (texcoord::UvMap::of_info(&info), texcoord::UvMap::of(m));
     // On another set than the primitives' own, the texture reads the second set they then
-    // hold (`Mesh::uvs1`, stored without a transform).
-    let second_set = own.set != mesh.set;
-    let from = if second_set { texcoord::UvMap::identity(own.set) } else { mesh };
+    // hold (`Mesh::uvs1`, stored without a transform): the one decision the primitives'
+    // reader also takes (`UvMap::second_set`).
+    let second = texcoord::UvMap::second_set(m);
+    let from = second.map_or_else(|| texcoord::UvMap::of(m), texcoord::UvMap::identity);
     Some(EmissionMap {
         texture: Texture::Image { image, tint: emission, scale: Vec2::ONE },
-        uv_from_surface: own.relative_to(&from),
-        second_set,
+        uv_from_surface: texcoord::UvMap::of_info(&info).relative_to(&from),
+        second_set: second.is_some(),
     })
 }
 
