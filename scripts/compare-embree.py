@@ -28,6 +28,12 @@ import sys
 import tempfile
 import time
 
+# NumPy's OpenBLAS keeps its worker threads spinning for a while after a BLAS call; on a
+# 2-core machine that took about 4 % off the one-thread query timed next (20.2-20.5
+# against 19.5-19.6 Mrays/s, bunny camera rays through `whitted.Scene.intersect`).
+# Neither whitted nor Embree uses BLAS, so the figures are taken without its threads.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import numpy as np
 from embreex import rtcore_scene as rtcs
 from embreex.mesh_construction import TriangleMesh

@@ -45,6 +45,18 @@ fn square_with(
     to_light: Vec3,
     uvs: [[f32; 2]; 4],
 ) -> Vec<u8> {
+    square_sets(normal, png, tangent, to_light, uvs, None)
+}
+
+/// [`square_with`] with a second coordinate set `uvs1` (`TEXCOORD_1`) if given.
+fn square_sets(
+    normal: Option<&str>,
+    png: &[u8],
+    tangent: Option<[f32; 4]>,
+    to_light: Vec3,
+    uvs: [[f32; 2]; 4],
+    uvs1: Option<[[f32; 2]; 4]>,
+) -> Vec<u8> {
     let positions: [[f32; 3]; 4] = [[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]];
     let mut buf: Vec<u8> = Vec::new();
     positions.iter().flatten().for_each(|x| buf.extend(x.to_le_bytes()));
@@ -70,6 +82,14 @@ fn square_with(
         attributes += r#", "TANGENT": 4"#;
         views += &format!(r#", {{"buffer": 0, "byteOffset": {offset}, "byteLength": 64}}"#);
         accessors += r#", {"bufferView": 4, "componentType": 5126, "count": 4, "type": "VEC4"}"#;
+    }
+    if let Some(uvs1) = uvs1 {
+        let (offset, index) = (buf.len(), 4 + usize::from(tangent.is_some()));
+        uvs1.iter().flatten().for_each(|x| buf.extend(x.to_le_bytes()));
+        attributes += &format!(r#", "TEXCOORD_1": {index}"#);
+        views += &format!(r#", {{"buffer": 0, "byteOffset": {offset}, "byteLength": 32}}"#);
+        accessors +=
+            &format!(r#", {{"bufferView": {index}, "componentType": 5126, "count": 4, "type": "VEC2"}}"#);
     }
     let normal = normal.map_or(String::new(), |n| format!(r#", "normalTexture": {n}"#));
     // The light's node turns −z (the light's direction) to −to_light: a rotation of +z
@@ -171,16 +191,30 @@ fn the_normal_texture_is_read_linear_and_a_bad_tangent_accessor_is_an_error() {
     // (0.6, 0, 0.8) → bytes 204, 128, 230: over 255, without sRGB decoding.
     let want = Vec3::new(204.0, 128.0, 230.0) / 255.0;
     assert!((map.image.texels()[0] - want).abs().max_element() < 1e-6, "{:?}", map.image.texels());
-    // A normal texture on another coordinate set than the base colour's reads the base
-    // colour's, with a warning.
-    let doc = String::from_utf8(square(Some(r#"{"index": 0, "texCoord": 1}"#), RIGHT, None, from(1.0, 0.0)))
-        .unwrap();
+    // A normal texture on a third coordinate set (the base colour's on 0, the emissive
+    // texture's on 1, the second the primitives hold) reads the base colour's, with a
+    // warning.
+    let doc = String::from_utf8(square_sets(
+        Some(r#"{"index": 0, "texCoord": 2}"#),
+        &normal_png(RIGHT),
+        None,
+        from(1.0, 0.0),
+        UPRIGHT,
+        Some(MIRRORED),
+    ))
+    .unwrap();
     let doc =
         doc.replace(r#""metallicFactor": 0,"#, r#""baseColorTexture": {"index": 0}, "metallicFactor": 0,"#);
+    let doc = doc.replace(
+        r#""pbrMetallicRoughness""#,
+        r#""emissiveFactor": [0.1, 0.1, 0.1], "emissiveTexture": {"index": 0, "texCoord": 1}, "pbrMetallicRoughness""#,
+    );
     let loaded = parse_gltf(doc.as_bytes(), Path::new("n.gltf")).unwrap();
     let w: Vec<String> = loaded.warnings.0.iter().map(ToString::to_string).collect();
-    assert!(w.iter().any(|w| w.contains("TEXCOORD_1 is not read")), "{w:?}");
-    assert!(loaded.builder.materials()[0].normal_map.is_some());
+    assert!(w.iter().any(|w| w.contains("TEXCOORD_2 is not read")), "{w:?}");
+    let m = &loaded.builder.materials()[0];
+    assert!(m.normal_map.as_ref().is_some_and(|n| !n.second_set));
+    assert!(m.emission_map.as_ref().is_some_and(|e| e.second_set));
     // A TANGENT that is not a float VEC4.
     let doc =
         String::from_utf8(square(Some(MAP), RIGHT, Some([1.0, 0.0, 0.0, 1.0]), from(1.0, 0.0))).unwrap();
@@ -265,4 +299,50 @@ fn a_16_bit_normal_texture_keeps_its_16_bits() {
     let texel = loaded.builder.materials()[0].normal_map.as_ref().unwrap().image.texels()[0];
     assert!((texel.x - x).abs() < 1e-5 && (texel.y - x).abs() < 1e-5, "{texel}");
     assert_eq!(texel.z, 1.0);
+}
+
+#[test]
+fn a_normal_texture_on_the_second_coordinate_set_reads_it() {
+    // The base colour texture (one texel: its coordinates do not matter) on TEXCOORD_0,
+    // upright; the normal texture on TEXCOORD_1, mirrored. It must shade as the same
+    // normal texture on a lone TEXCOORD_0 that is mirrored, with tangents computed from
+    // that set: its T runs along −x, so the map's +x tilt turns to −x.
+    let base = |doc: Vec<u8>| {
+        String::from_utf8(doc)
+            .unwrap()
+            .replace(r#""metallicFactor": 0,"#, r#""baseColorTexture": {"index": 0}, "metallicFactor": 0,"#)
+    };
+    let light = from(1.0, 0.5);
+    for tilt in [RIGHT, UP] {
+        let png = normal_png(tilt);
+        let second = base(square_sets(
+            Some(r#"{"index": 0, "texCoord": 1}"#),
+            &png,
+            None,
+            light,
+            UPRIGHT,
+            Some(MIRRORED),
+        ));
+        let loaded = parse_gltf(second.as_bytes(), Path::new("n.gltf")).unwrap();
+        assert!(loaded.warnings.0.is_empty(), "{:?}", loaded.warnings.0);
+        assert!(loaded.builder.materials()[0].normal_map.as_ref().is_some_and(|n| n.second_set));
+        let mirrored = base(square_with(Some(MAP), &png, None, light, MIRRORED));
+        let upright = base(square_with(Some(MAP), &png, None, light, UPRIGHT));
+        let (got, want, other) =
+            (pixels(second.as_bytes()), pixels(mirrored.as_bytes()), pixels(upright.as_bytes()));
+        let most = |a: &[Vec3], b: &[Vec3]| {
+            a.iter().zip(b).map(|(x, y)| (*x - *y).abs().max_element()).fold(0.0, f32::max)
+        };
+        assert!(most(&got, &want) < 1e-6, "{tilt}: {}", most(&got, &want));
+        // Reading the first set instead would give the upright square's image, which
+        // differs for the tilt along u (mirroring u leaves the tilt along v as it is).
+        if tilt == RIGHT {
+            assert!(most(&got, &other) > 0.05, "{tilt}: {}", most(&got, &other));
+        }
+    }
+    // A primitive without the set the normal texture reads reads its own, with a warning.
+    let missing = base(square(Some(r#"{"index": 0, "texCoord": 1}"#), RIGHT, None, light));
+    let loaded = parse_gltf(missing.as_bytes(), Path::new("n.gltf")).unwrap();
+    let w: Vec<String> = loaded.warnings.0.iter().map(ToString::to_string).collect();
+    assert!(w.iter().any(|w| w.contains("has no TEXCOORD_1")), "{w:?}");
 }

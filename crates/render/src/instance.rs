@@ -127,14 +127,17 @@ impl Instances {
     }
 
     /// ∂p/∂u and ∂p/∂v in world space of instance `k`'s triangle `local`, whose
-    /// world-space geometric normal is `ng`: the object's, carried by the instance's
-    /// transformation.
-    pub(crate) fn derivatives(&self, k: usize, local: u32, ng: Vec3) -> [Vec3; 2] {
+    /// world-space geometric normal is `ng`, for its first coordinate set or its second
+    /// (`second_set`): the object's, carried by the instance's transformation.
+    pub(crate) fn derivatives(&self, k: usize, local: u32, ng: Vec3, second_set: bool) -> [Vec3; 2] {
         let inst = &self.instances[k];
         let proto = &self.prototypes[inst.prototype as usize];
         let object_ng = inst.world_from_object.matrix3.transpose() * glam::Vec3A::from(ng);
         let object_ng = Vec3::from(object_ng).normalize_or(Vec3::Z);
-        proto.meshes.derivatives(local, object_ng).map(|d| inst.world_from_object.transform_vector3(d))
+        proto
+            .meshes
+            .derivatives(local, object_ng, second_set)
+            .map(|d| inst.world_from_object.transform_vector3(d))
     }
 
     /// Instance `k`'s triangle `local`'s own tangent at barycentrics (`u`, `v`) in world

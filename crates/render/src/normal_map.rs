@@ -40,6 +40,10 @@ pub struct NormalMap {
     pub uv_from_surface: Affine2,
     /// The bitangent's rule.
     pub bitangent: Bitangent,
+    /// Whether the map reads the surface's second coordinate set
+    /// ([`SurfaceInteraction::uv1`], `Mesh::uvs1`: a glTF normal texture on another
+    /// `TEXCOORD_n` than the base colour texture's) rather than its first (`uv`).
+    pub second_set: bool,
 }
 
 impl NormalMap {
@@ -51,6 +55,7 @@ impl NormalMap {
             scale: 1.0,
             uv_from_surface: Affine2::IDENTITY,
             bitangent: Bitangent::NormalCrossTangent,
+            second_set: false,
         }
     }
 
@@ -96,7 +101,7 @@ pub(crate) fn mapped_normal(map: &NormalMap, si: &SurfaceInteraction, tangent: V
     let n = si.ns;
     let Some(t) = (tangent - n.dot(tangent) * n).try_normalize() else { return n };
     let b = sign * n.cross(t);
-    let local = map.local_normal(si.uv);
+    let local = map.local_normal(if map.second_set { si.uv1 } else { si.uv });
     (local.x * t + local.y * b + local.z * n).try_normalize().unwrap_or(n)
 }
 

@@ -318,14 +318,15 @@ impl Scene {
 
 impl Scene {
     /// ∂p/∂u and ∂p/∂v at the hit `si` of `hit` (for bump mapping): a triangle's from its
-    /// uv, a sphere's analytic (see `bump.rs`).
+    /// uv (its second set's if `second_set`, see [`SurfaceInteraction::uv1`]), a sphere's
+    /// analytic (see `bump.rs`).
     #[must_use]
-    pub(crate) fn derivatives(&self, hit: &Hit, si: &SurfaceInteraction) -> [Vec3; 2] {
+    pub(crate) fn derivatives(&self, hit: &Hit, si: &SurfaceInteraction, second_set: bool) -> [Vec3; 2] {
         let nt = self.prims.triangle_count() as u32;
         if let Some((k, local)) = self.instance_of(hit.prim) {
-            self.instances.derivatives(k, local, si.ng)
+            self.instances.derivatives(k, local, si.ng, second_set)
         } else if hit.prim < nt {
-            self.world.derivatives(hit.prim, si.ng)
+            self.world.derivatives(hit.prim, si.ng, second_set)
         } else {
             let sphere = self.prims.sphere(hit.prim - nt);
             crate::bump::sphere_derivatives(sphere.radius, si.ng)
@@ -348,7 +349,7 @@ impl Scene {
                 crate::normal_map::mapped_normal(map, &si, tangent, sign)
             }
             (None, Some(displacement)) => {
-                let [dpdu, dpdv] = self.derivatives(&hit, &si);
+                let [dpdu, dpdv] = self.derivatives(&hit, &si, false);
                 crate::bump::bumped_normal(displacement, &si, dpdu, dpdv)
             }
             (None, None) => si.ns,
@@ -362,7 +363,7 @@ impl Scene {
     /// shading normal (see `normal_map.rs`); a pbrt map's sign is always +1.
     fn tangent(&self, map: &NormalMap, hit: &Hit, si: &SurfaceInteraction) -> (Vec3, f32) {
         if map.bitangent == Bitangent::NormalCrossTangent {
-            let [dpdu, _] = map.map_derivatives(self.derivatives(hit, si));
+            let [dpdu, _] = map.map_derivatives(self.derivatives(hit, si, map.second_set));
             return (dpdu, 1.0);
         }
         let nt = self.prims.triangle_count() as u32;
@@ -374,7 +375,7 @@ impl Scene {
             None
         };
         own.unwrap_or_else(|| {
-            let [dpdu, dpdv] = map.map_derivatives(self.derivatives(hit, si));
+            let [dpdu, dpdv] = map.map_derivatives(self.derivatives(hit, si, map.second_set));
             (dpdu, crate::normal_map::handedness(si.ns, dpdu, dpdv))
         })
     }
@@ -736,11 +737,15 @@ impl SceneBuilder {
     /// `tangents.rs`). pbrt's maps ([`Bitangent::NormalCrossTangent`]) keep pbrt-v4's
     /// per-triangle ∂p/∂u, as pbrt-v4 does for a mesh without `S`.
     fn add_tangents(&mut self) -> Result<(), SceneError> {
-        let maps: Vec<Option<glam::Affine2>> = self
+        let maps: Vec<Option<crate::tangents::MapCoords>> = self
             .materials
             .iter()
             .map(|m| {
-                m.normal_map.as_ref().filter(|n| n.bitangent == Bitangent::Handed).map(|n| n.uv_from_surface)
+                let map = m.normal_map.as_ref().filter(|n| n.bitangent == Bitangent::Handed)?;
+                Some(crate::tangents::MapCoords {
+                    uv_from_surface: map.uv_from_surface,
+                    second_set: map.second_set,
+                })
             })
             .collect();
         for mesh in self.meshes.iter_mut().chain(self.prototypes.iter_mut().flatten()) {

@@ -159,12 +159,15 @@ impl MeshSet {
 
     /// ∂p/∂u and ∂p/∂v of triangle `prim` (one of these meshes' triangles), for the uv
     /// [`MeshSet::interaction`] reports (the mesh's, or without them the barycentric
-    /// (u, v), so vertex 0, 1, 2 at (0, 0), (1, 0), (0, 1)); `ng` is the hit's geometric
-    /// normal, for degenerate uv (see `bump::triangle_derivatives`).
-    pub(crate) fn derivatives(&self, prim: u32, ng: Vec3) -> [Vec3; 2] {
+    /// (u, v), so vertex 0, 1, 2 at (0, 0), (1, 0), (0, 1)), or for its `uv1` if
+    /// `second_set`; `ng` is the hit's geometric normal, for degenerate uv (see
+    /// `bump::triangle_derivatives`).
+    pub(crate) fn derivatives(&self, prim: u32, ng: Vec3, second_set: bool) -> [Vec3; 2] {
         let (mesh, _, [i0, i1, i2]) = self.triangle(prim);
         let p = [i0, i1, i2].map(|i| mesh.positions[i]);
-        let uv = if mesh.uvs.is_empty() {
+        let uv = if second_set && !mesh.uvs1.is_empty() {
+            [i0, i1, i2].map(|i| mesh.uvs1[i])
+        } else if mesh.uvs.is_empty() {
             [Vec2::ZERO, Vec2::X, Vec2::Y]
         } else {
             [i0, i1, i2].map(|i| mesh.uvs[i])
@@ -223,6 +226,30 @@ mod tests {
                 "triangle {prim}"
             );
         }
+    }
+
+    #[test]
+    fn derivatives_follow_the_coordinate_set_asked_for() {
+        // One triangle in the z = 0 plane: its first set has u along +x and v along +y, its
+        // second u along −x and v along +y (mirrored); a mesh without a second set gives
+        // its first for both.
+        let positions = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
+        let mut mesh = Mesh {
+            positions: positions.clone(),
+            indices: vec![[0, 1, 2]],
+            uvs: vec![Vec2::ZERO, Vec2::X, Vec2::Y],
+            uvs1: vec![Vec2::X, Vec2::ZERO, Vec2::new(1.0, 1.0)],
+            materials: vec![MaterialId(0)],
+            ..Mesh::default()
+        };
+        let mut prims = PrimitiveSet::new(whitted_geom::TriangleTest::Watertight);
+        let set = MeshSet::new(vec![mesh.clone()], &mut prims).unwrap();
+        assert_eq!(set.derivatives(0, Vec3::Z, false), [Vec3::X, Vec3::Y]);
+        assert_eq!(set.derivatives(0, Vec3::Z, true), [-Vec3::X, Vec3::Y]);
+        mesh.uvs1.clear();
+        let mut prims = PrimitiveSet::new(whitted_geom::TriangleTest::Watertight);
+        let set = MeshSet::new(vec![mesh], &mut prims).unwrap();
+        assert_eq!(set.derivatives(0, Vec3::Z, true), [Vec3::X, Vec3::Y]);
     }
 
     #[test]

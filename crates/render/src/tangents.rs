@@ -30,10 +30,29 @@ use bevy_mikktspace::{Geometry, TangentSpace};
 use glam::{Affine2, Vec2, Vec3, Vec4};
 use std::collections::HashMap;
 
+/// The coordinates a material's normal map reads: the mesh's first set (`Mesh::uvs`) or
+/// its second (`Mesh::uvs1`; the first for a mesh without), through the map's own
+/// transform of them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct MapCoords {
+    /// The map's uv from the set's.
+    pub(crate) uv_from_surface: Affine2,
+    /// Whether the set is the second.
+    pub(crate) second_set: bool,
+}
+
+impl MapCoords {
+    /// The first set, through `uv_from_surface`.
+    #[cfg(test)]
+    pub(crate) const fn first(uv_from_surface: Affine2) -> Self {
+        Self { uv_from_surface, second_set: false }
+    }
+}
+
 /// Whether `mesh` needs computed tangents: it has normals and uv, no tangents, and some
 /// triangle's material has a normal map with glTF's bitangent rule (`maps[material]` is
-/// `Some`, the map's uv from the surface's).
-pub(crate) fn needs_tangents(mesh: &Mesh, maps: &[Option<Affine2>]) -> bool {
+/// `Some`, the coordinates the map reads).
+pub(crate) fn needs_tangents(mesh: &Mesh, maps: &[Option<MapCoords>]) -> bool {
     mesh.tangents.is_empty()
         && !mesh.normals.is_empty()
         && !mesh.uvs.is_empty()
@@ -81,20 +100,23 @@ impl Geometry for Corners<'_> {
 }
 
 /// Computes `mesh`'s tangents with MikkTSpace (see the module's comment), the uv of each
-/// triangle in the coordinates of its material's normal map (`maps[material]`, the map's
-/// uv from the surface's; identity where `None`). The mesh must have normals and uv and
-/// be valid ([`Mesh::validate`]).
+/// triangle in the coordinates of its material's normal map (`maps[material]`: the set it
+/// reads, through its map; the first set as it is where `None`). The mesh must have
+/// normals and uv and be valid ([`Mesh::validate`]).
 ///
 /// # Errors
 /// De-indexing would take the mesh past 2³² vertices.
-pub(crate) fn add_mikktspace_tangents(mesh: &mut Mesh, maps: &[Option<Affine2>]) -> Result<(), SceneError> {
+pub(crate) fn add_mikktspace_tangents(mesh: &mut Mesh, maps: &[Option<MapCoords>]) -> Result<(), SceneError> {
     let uvs = mesh
         .indices
         .iter()
         .enumerate()
         .flat_map(|(f, tri)| {
-            let map = maps.get(mesh.material(f).0 as usize).copied().flatten().unwrap_or(Affine2::IDENTITY);
-            tri.map(|i| map.transform_point2(mesh.uvs[i as usize]))
+            let coords = maps.get(mesh.material(f).0 as usize).copied().flatten();
+            let map = coords.map_or(Affine2::IDENTITY, |c| c.uv_from_surface);
+            let second = coords.is_some_and(|c| c.second_set) && !mesh.uvs1.is_empty();
+            let set = if second { &mesh.uvs1 } else { &mesh.uvs };
+            tri.map(|i| map.transform_point2(set[i as usize]))
         })
         .collect();
     let mut corners = Corners { mesh, uvs, out: vec![None; 3 * mesh.indices.len()] };
@@ -197,7 +219,7 @@ mod tests {
     use crate::material::MaterialId;
     use proptest::prelude::*;
 
-    const MAP: [Option<Affine2>; 1] = [Some(Affine2::IDENTITY)];
+    const MAP: [Option<MapCoords>; 1] = [Some(MapCoords::first(Affine2::IDENTITY))];
 
     fn with_normals(mut mesh: Mesh) -> Mesh {
         mesh.compute_vertex_normals();
@@ -234,7 +256,7 @@ mod tests {
         // The normal map's coordinates a quarter turn from the mesh's (u' = −v, v' = u):
         // u' grows along −y.
         let mut mesh = with_normals(Mesh::quad(Vec3::ZERO, Vec3::X, Vec3::Y, MaterialId(0)));
-        let turn = [Some(Affine2::from_angle(std::f32::consts::FRAC_PI_2))];
+        let turn = [Some(MapCoords::first(Affine2::from_angle(std::f32::consts::FRAC_PI_2)))];
         add_mikktspace_tangents(&mut mesh, &turn).unwrap();
         for &t in &mesh.tangents {
             assert_unit_and_close(t, Vec4::new(0.0, -1.0, 0.0, 1.0));
@@ -322,12 +344,12 @@ mod tests {
     #[test]
     fn only_normal_mapped_meshes_with_normals_and_uv_need_tangents() {
         let quad = with_normals(Mesh::quad(Vec3::ZERO, Vec3::X, Vec3::Y, MaterialId(1)));
-        assert!(!needs_tangents(&quad, &[Some(Affine2::IDENTITY), None]));
-        assert!(needs_tangents(&quad, &[None, Some(Affine2::IDENTITY)]));
+        assert!(!needs_tangents(&quad, &[Some(MapCoords::first(Affine2::IDENTITY)), None]));
+        assert!(needs_tangents(&quad, &[None, Some(MapCoords::first(Affine2::IDENTITY))]));
         let bare = Mesh { normals: Vec::new(), ..quad.clone() };
-        assert!(!needs_tangents(&bare, &[None, Some(Affine2::IDENTITY)]));
+        assert!(!needs_tangents(&bare, &[None, Some(MapCoords::first(Affine2::IDENTITY))]));
         let given = Mesh { tangents: vec![Vec4::Y.with_w(1.0); 4], ..quad };
-        assert!(!needs_tangents(&given, &[None, Some(Affine2::IDENTITY)]));
+        assert!(!needs_tangents(&given, &[None, Some(MapCoords::first(Affine2::IDENTITY))]));
     }
 
     proptest! {

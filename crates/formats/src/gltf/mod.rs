@@ -370,7 +370,19 @@ impl Nodes<'_> {
             let m = prim.material().index().map_or(self.default, |i| self.materials[i]);
             let uv_map = texcoord::UvMap::of(&prim.material());
             let second = texcoord::UvMap::second_set(&prim.material());
-            out.push(primitive(&prim, self.buffers, m, &uv_map, second, path)?);
+            let mesh_of_prim = primitive(&prim, self.buffers, m, &uv_map, second, path)?;
+            if let Some(set) =
+                second.filter(|_| mesh_of_prim.uvs1.is_empty() && !mesh_of_prim.positions.is_empty())
+            {
+                self.warnings.push(format!(
+                    "{}: mesh {}: a primitive has no TEXCOORD_{set}, which material \"{}\" reads; it reads TEXCOORD_{} there",
+                    path.display(),
+                    mesh.index(),
+                    material_name(&prim.material()),
+                    uv_map.set
+                ));
+            }
+            out.push(mesh_of_prim);
         }
         Ok(out)
     }
@@ -575,10 +587,11 @@ fn emission_map(
 }
 
 /// `normalTexture` as a tangent-space normal map (glTF 2.0 spec, §3.9.3): its linear
-/// image, `scale` on x and y, and its coordinates from those the primitives read (the
-/// base colour texture's, see `texcoord.rs`), through its own `KHR_texture_transform`.
-/// The primitives hold one coordinate set: a normal texture on another set than the base
-/// colour's reads the base colour's, with a warning.
+/// image, `scale` on x and y, and its coordinates through its own `KHR_texture_transform`:
+/// from those the primitives read (the base colour texture's, see `texcoord.rs`), or on
+/// another `TEXCOORD_n` from the second set they then hold (`Mesh::uvs1`, as for an
+/// emissive texture). The primitives hold two sets at most: with the emissive texture on
+/// a third, the normal texture reads the base colour's set, with a warning.
 fn normal_map(
     m: &gltf::Material<'_>,
     images: &[Option<Arc<Image>>],
@@ -590,7 +603,11 @@ fn normal_map(
     let image = decoded(images, n.texture().source().index(), m, what, warnings, path)?;
     let name = material_name(m);
     let (own, mesh) = (texcoord::UvMap::of_normal(&n), texcoord::UvMap::of(m));
-    if own.set != mesh.set {
+    // On another set than the primitives' own, the second set they hold, as for the
+    // emission (`emission_map`): the decision of `UvMap::second_set`.
+    let second_set = own.set != mesh.set && texcoord::UvMap::second_set(m) == Some(own.set);
+    let from = if second_set { texcoord::UvMap::identity(own.set) } else { mesh };
+    if own.set != mesh.set && !second_set {
         warnings.push(format!(
             "{}: material \"{name}\": the normal texture's TEXCOORD_{} is not read; it uses the base colour's TEXCOORD_{}",
             path.display(),
@@ -601,8 +618,9 @@ fn normal_map(
     Some(NormalMap {
         image,
         scale: finite_or(n.scale(), 1.0),
-        uv_from_surface: own.relative_to(&mesh),
+        uv_from_surface: own.relative_to(&from),
         bitangent: Bitangent::Handed,
+        second_set,
     })
 }
 

@@ -37,11 +37,15 @@ impl UvMap {
         Self { set, ..Self::default() }
     }
 
-    /// The set a material's emissive texture reads when it is another than the one the
-    /// primitives hold (`of`), which then go into `Mesh::uvs1`.
+    /// The second set the primitives hold (`Mesh::uvs1`) besides their own (`of`): the
+    /// one the material's emissive texture reads when it is another, else the one its
+    /// normal texture reads when that is another. (A material whose textures read three
+    /// sets has its normal texture read the primitives' own, with a warning.)
     pub(crate) fn second_set(m: &gltf::Material<'_>) -> Option<u32> {
-        let own = Self::of_info(&m.emissive_texture()?).set;
-        (own != Self::of(m).set).then_some(own)
+        let own = Self::of(m).set;
+        let emissive = m.emissive_texture().map(|e| Self::of_info(&e).set);
+        let normal = m.normal_texture().map(|n| Self::of_normal(&n).set);
+        [emissive, normal].into_iter().flatten().find(|&set| set != own)
     }
 
     /// The map of a texture info (a base colour or an emissive texture): its `texCoord`

@@ -490,6 +490,7 @@ impl Loader<'_> {
             scale: scale.map_or(1.0, |s| s.0),
             uv_from_surface: glam::Affine2::IDENTITY,
             bitangent: Bitangent::Handed,
+            second_set: false,
         }))
     }
 
