@@ -374,13 +374,17 @@ impl Nodes<'_> {
             if let Some(set) =
                 second.filter(|_| mesh_of_prim.uvs1.is_empty() && !mesh_of_prim.positions.is_empty())
             {
-                self.warnings.push(format!(
+                let message = format!(
                     "{}: mesh {}: a primitive has no TEXCOORD_{set}, which material \"{}\" reads; it reads TEXCOORD_{} there",
                     path.display(),
                     mesh.index(),
                     material_name(&prim.material()),
                     uv_map.set
-                ));
+                );
+                // Once per mesh and material, not once per primitive.
+                if !self.warnings.0.contains(&message) {
+                    self.warnings.push(message);
+                }
             }
             out.push(mesh_of_prim);
         }
