@@ -22,10 +22,24 @@ use whitted_formats::npy;
 use whitted_geom::Ray;
 use whitted_render::Scene;
 
-/// Runs the query over `rays` once, on this thread or on `pool`, returning seconds and
-/// the number of hits. The rays go in chunks of 1024 to the batch queries, as `whitted
-/// trace` and the Python package hand them over.
-fn run(accel: &dyn Accel, rays: &[Ray], any: bool, pool: Option<&rayon::ThreadPool>) -> (f64, u64) {
+/// The shortest a timed measurement lasts: a set that one pass traces faster is traced
+/// that many times over in one measurement (in one task of the pool). On two threads a
+/// short pass pays a share for the pool's threads starting: the bunny's 227,511 shadow
+/// rays, 13 ms a pass, measured 1.55–1.68× the one-thread rate, and the same rays four
+/// times over in one pass 1.92–2.00× (2026-12-22).
+const MIN_TIMED_SECS: f64 = 0.1;
+
+/// Runs the query over `rays` `passes` times, on this thread or on `pool`, returning the
+/// seconds of one pass (the mean) and the number of hits of one pass. The rays go in
+/// chunks of 1024 to the batch queries, as `whitted trace` and the Python package hand
+/// them over.
+fn run(
+    accel: &dyn Accel,
+    rays: &[Ray],
+    any: bool,
+    pool: Option<&rayon::ThreadPool>,
+    passes: u32,
+) -> (f64, u64) {
     const CHUNK: usize = 1024;
     let count = |chunk: &[Ray]| -> u64 {
         if any {
@@ -40,12 +54,25 @@ fn run(accel: &dyn Accel, rays: &[Ray], any: bool, pool: Option<&rayon::ThreadPo
             out.iter().map(|o| u64::from(o.is_some())).sum()
         }
     };
+    let passes = passes.max(1);
+    let pass = || -> u64 {
+        match pool {
+            None => rays.chunks(CHUNK).map(count).sum(),
+            Some(_) => rays.par_chunks(CHUNK).map(count).sum(),
+        }
+    };
     let start = Instant::now();
     let hits = match pool {
-        None => rays.chunks(CHUNK).map(count).sum(),
-        Some(p) => p.install(|| rays.par_chunks(CHUNK).map(count).sum()),
+        None => (0..passes).fold(0, |_, _| pass()),
+        Some(p) => p.install(|| (0..passes).fold(0, |_, _| pass())),
     };
-    (start.elapsed().as_secs_f64(), black_box(hits))
+    (start.elapsed().as_secs_f64() / f64::from(passes), black_box(hits))
+}
+
+/// How many passes make a measurement of at least [`MIN_TIMED_SECS`], from one pass's
+/// seconds.
+fn passes_for(secs: f64) -> u32 {
+    if secs > 0.0 { (MIN_TIMED_SECS / secs).ceil().clamp(1.0, 10_000.0) as u32 } else { 1 }
 }
 
 /// A progress bar over the runs of one structure on one ray set, on stderr; hidden when
@@ -80,13 +107,16 @@ fn measure(
     let mrays = |secs: f64| if secs > 0.0 { rays.len() as f64 / secs * 1e-6 } else { 0.0 };
     let mut hits = 0;
     let mut rate = |p: Option<&rayon::ThreadPool>| {
-        // One untimed run warms the caches and the page tables.
-        hits = run(accel, rays, any, p).1;
+        // One untimed pass warms the caches and the page tables, and tells how many
+        // passes each measurement takes.
+        let (secs, h) = run(accel, rays, any, p, 1);
+        hits = h;
+        let passes = passes_for(secs);
         bar.inc(1);
         Rate::of(
             (0..repeat)
                 .map(|_| {
-                    let r = mrays(run(accel, rays, any, p).0);
+                    let r = mrays(run(accel, rays, any, p, passes).0);
                     bar.inc(1);
                     r
                 })
