@@ -340,6 +340,24 @@ fn a_normal_texture_on_the_second_coordinate_set_reads_it() {
             assert!(most(&got, &other) > 0.05, "{tilt}: {}", most(&got, &other));
         }
     }
+    // An emissive texture on the base colour's set keeps reading it when the normal
+    // texture's set is the second the primitives hold.
+    let both = base(square_sets(
+        Some(r#"{"index": 0, "texCoord": 1}"#),
+        &normal_png(RIGHT),
+        None,
+        light,
+        UPRIGHT,
+        Some(MIRRORED),
+    ))
+    .replace(
+        r#""pbrMetallicRoughness""#,
+        r#""emissiveFactor": [0.1, 0.1, 0.1], "emissiveTexture": {"index": 0}, "pbrMetallicRoughness""#,
+    );
+    let loaded = parse_gltf(both.as_bytes(), Path::new("n.gltf")).unwrap();
+    let m = &loaded.builder.materials()[0];
+    assert!(m.normal_map.as_ref().is_some_and(|n| n.second_set));
+    assert!(m.emission_map.as_ref().is_some_and(|e| !e.second_set));
     // A primitive without the set the normal texture reads reads its own, with a warning.
     let missing = base(square(Some(r#"{"index": 0, "texCoord": 1}"#), RIGHT, None, light));
     let loaded = parse_gltf(missing.as_bytes(), Path::new("n.gltf")).unwrap();

@@ -33,6 +33,15 @@ pub struct Mesh {
 }
 
 impl Mesh {
+    /// The coordinate set a texture reads: the second (`uvs1`) if it asks for it
+    /// (`second_set`) and the mesh has one, else the first (`uvs`, which may be empty), as
+    /// the surface's `uv1` falls back to its `uv`.
+    #[inline]
+    #[must_use]
+    pub fn uv_set(&self, second_set: bool) -> &[Vec2] {
+        if second_set && !self.uvs1.is_empty() { &self.uvs1 } else { &self.uvs }
+    }
+
     /// The material of triangle `i`.
     #[inline]
     #[must_use]

@@ -165,13 +165,8 @@ impl MeshSet {
     pub(crate) fn derivatives(&self, prim: u32, ng: Vec3, second_set: bool) -> [Vec3; 2] {
         let (mesh, _, [i0, i1, i2]) = self.triangle(prim);
         let p = [i0, i1, i2].map(|i| mesh.positions[i]);
-        let uv = if second_set && !mesh.uvs1.is_empty() {
-            [i0, i1, i2].map(|i| mesh.uvs1[i])
-        } else if mesh.uvs.is_empty() {
-            [Vec2::ZERO, Vec2::X, Vec2::Y]
-        } else {
-            [i0, i1, i2].map(|i| mesh.uvs[i])
-        };
+        let set = mesh.uv_set(second_set);
+        let uv = if set.is_empty() { [Vec2::ZERO, Vec2::X, Vec2::Y] } else { [i0, i1, i2].map(|i| set[i]) };
         crate::bump::triangle_derivatives(p, uv, ng)
     }
 

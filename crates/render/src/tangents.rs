@@ -114,8 +114,7 @@ pub(crate) fn add_mikktspace_tangents(mesh: &mut Mesh, maps: &[Option<MapCoords>
         .flat_map(|(f, tri)| {
             let coords = maps.get(mesh.material(f).0 as usize).copied().flatten();
             let map = coords.map_or(Affine2::IDENTITY, |c| c.uv_from_surface);
-            let second = coords.is_some_and(|c| c.second_set) && !mesh.uvs1.is_empty();
-            let set = if second { &mesh.uvs1 } else { &mesh.uvs };
+            let set = mesh.uv_set(coords.is_some_and(|c| c.second_set));
             tri.map(|i| map.transform_point2(set[i as usize]))
         })
         .collect();

@@ -579,14 +579,14 @@ fn emission_map(
     let what = "the emissive texture's image cannot be decoded; the emissive factor alone is used";
     let image = decoded(textures, info.texture().source().index(), m, what, warnings, path)?;
     // On another set than the primitives' own, the texture reads the second set they then
-    // hold (`Mesh::uvs1`, stored without a transform): the one decision the primitives'
-    // reader also takes (`UvMap::second_set`).
-    let second = texcoord::UvMap::second_set(m);
-    let from = second.map_or_else(|| texcoord::UvMap::of(m), texcoord::UvMap::identity);
+    // hold (`Mesh::uvs1`): the decision the primitives' reader takes (`UvMap::second_set`,
+    // which gives an emissive texture's set the first claim on it).
+    let own = texcoord::UvMap::of_info(&info);
+    let (from, second_set) = texcoord::UvMap::source(m, own.set).unwrap_or((texcoord::UvMap::of(m), false));
     Some(EmissionMap {
         texture: Texture::Image { image, tint: emission, scale: Vec2::ONE },
-        uv_from_surface: texcoord::UvMap::of_info(&info).relative_to(&from),
-        second_set: second.is_some(),
+        uv_from_surface: own.relative_to(&from),
+        second_set,
     })
 }
 
@@ -606,12 +606,12 @@ fn normal_map(
     let what = "the normal texture's image cannot be decoded; not applied";
     let image = decoded(images, n.texture().source().index(), m, what, warnings, path)?;
     let name = material_name(m);
-    let (own, mesh) = (texcoord::UvMap::of_normal(&n), texcoord::UvMap::of(m));
+    let own = texcoord::UvMap::of_normal(&n);
     // On another set than the primitives' own, the second set they hold, as for the
-    // emission (`emission_map`): the decision of `UvMap::second_set`.
-    let second_set = own.set != mesh.set && texcoord::UvMap::second_set(m) == Some(own.set);
-    let from = if second_set { texcoord::UvMap::identity(own.set) } else { mesh };
-    if own.set != mesh.set && !second_set {
+    // emission (`emission_map`); on a third, theirs.
+    let source = texcoord::UvMap::source(m, own.set);
+    let mesh = texcoord::UvMap::of(m);
+    if source.is_none() {
         warnings.push(format!(
             "{}: material \"{name}\": the normal texture's TEXCOORD_{} is not read; it uses the base colour's TEXCOORD_{}",
             path.display(),
@@ -619,6 +619,7 @@ fn normal_map(
             mesh.set
         ));
     }
+    let (from, second_set) = source.unwrap_or((mesh, false));
     Some(NormalMap {
         image,
         scale: finite_or(n.scale(), 1.0),

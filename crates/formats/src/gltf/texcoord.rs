@@ -48,6 +48,21 @@ impl UvMap {
         [emissive, normal].into_iter().flatten().find(|&set| set != own)
     }
 
+    /// What a texture of material `m` on `TEXCOORD_set` reads its coordinates from, and
+    /// whether that is the primitives' second set: their own coordinates (`of`), or the
+    /// second set they hold (`second_set`, stored untransformed: the identity map);
+    /// `None` for a set they do not hold (a third).
+    pub(crate) fn source(m: &gltf::Material<'_>, set: u32) -> Option<(Self, bool)> {
+        let own = Self::of(m);
+        if set == own.set {
+            Some((own, false))
+        } else if Self::second_set(m) == Some(set) {
+            Some((Self::identity(set), true))
+        } else {
+            None
+        }
+    }
+
     /// The map of a texture info (a base colour or an emissive texture): its `texCoord`
     /// and its `KHR_texture_transform`.
     pub(crate) fn of_info(info: &gltf::texture::Info<'_>) -> Self {
