@@ -11,7 +11,7 @@
 //! §5.5.3, pbrt-v4 §4.2.3, integrals over area).
 
 use crate::error::SceneError;
-use crate::light::LightSample;
+use crate::light::{LambertSample, LightSample};
 use crate::mesh::Mesh;
 use crate::sampling::uniform_triangle;
 use glam::{Vec2, Vec3};
@@ -154,6 +154,30 @@ impl TriangleEmitter {
             target: Some(y),
             weight: self.radiance * (cos_l * self.area / d2),
         })
+    }
+
+    /// The point [`TriangleEmitter::sample`] takes for `u`, for a Lambertian receiver at
+    /// `p` with unit shading and geometric normals `ns` and `ng`, without normalising the
+    /// direction (as a rectangle light's `sample_lambert`): for w = y − p, the irradiance
+    /// L·A·cos θ·cos θ_l / d² is L·A·(n_s·w)(∓n_l·w) / |w|⁴. `None` where that sample is
+    /// `None` or the point is below either normal.
+    #[must_use]
+    pub fn sample_lambert(&self, p: Vec3, ns: Vec3, ng: Vec3, u: Vec2) -> Option<LambertSample> {
+        let (i, ux) = self.pick(u.x);
+        let [a, b, c] = self.triangles[i];
+        let (b0, b1) = uniform_triangle(Vec2::new(ux, u.y));
+        let y = b0 * a + b1 * b + (1.0 - b0 - b1) * c;
+        let w = y - p;
+        let cos = -w.dot(self.normals[i]);
+        let (cos_s, cos_g, cos_l) = (ns.dot(w), ng.dot(w), if self.two_sided { cos.abs() } else { cos });
+        // Each cosine's sign is its unnormalised product's; NaN fails them all.
+        if !(cos_s > 0.0 && cos_g > 0.0 && cos_l > 0.0) {
+            return None;
+        }
+        // 1/|w|² once, applied to each product, so |w|⁴ is never formed.
+        let r = 1.0 / w.length_squared();
+        let weight = self.radiance * (self.area * (cos_l * r) * (cos_s * r));
+        Some(LambertSample { toward: w, target: Some(y), weight, cos: 1.0 })
     }
 }
 

@@ -85,11 +85,14 @@ impl Filter {
     }
 }
 
-/// Intervals of the tabulated inverse CDF of a Gaussian filter (32 KiB): linear
-/// interpolation between its 8193 exact values places a sample within 2e-4 pixels of the
-/// exact inversion (1.3e-4 measured, in the tails, where the f32 inversion itself is no
-/// more precise than that; the test below measures it).
-const FILTER_TABLE: usize = 8192;
+/// Intervals of the tabulated inverse CDF of a Gaussian filter: cubic Hermite
+/// interpolation between its 2049 exact values and slopes (16 KiB) places a sample within
+/// 2e-5 pixels of the exact inversion (the test below measures it; 1025 values gave
+/// 1.8e-4, 4097 gave 3e-6). The table was 8193 values interpolated linearly (1.3e-4), 32
+/// KiB: the whole of a first-level data cache, so the lookups of the camera samples
+/// missed it (cachegrind, the Cornell box at 128², 16 spp: 0.83 first-level misses per
+/// camera sample with that table, 0.26 with this one).
+const FILTER_TABLE: usize = 2048;
 
 /// A filter prepared for sampling once per render: the Gaussian's inverse CDF is
 /// tabulated from the exact inversion and interpolated, instead of an `erf` and an
@@ -99,8 +102,9 @@ const FILTER_TABLE: usize = 8192;
 #[derive(Clone, Debug)]
 pub struct FilterSampler {
     filter: Filter,
-    /// x(u) at u = i / FILTER_TABLE, for i = 0 ..= FILTER_TABLE (empty for a box filter).
-    inverse_cdf: Vec<f32>,
+    /// For i = 0 ..= FILTER_TABLE, x(uᵢ) and h·x′(uᵢ) at uᵢ = i·h, h = 1 / FILTER_TABLE,
+    /// interleaved, so an interval's four values are adjacent (empty for a box filter).
+    inverse_cdf: Vec<[f32; 2]>,
 }
 
 impl FilterSampler {
@@ -109,9 +113,20 @@ impl FilterSampler {
     pub fn new(filter: Filter) -> Self {
         let inverse_cdf = match filter {
             Filter::Box { .. } => Vec::new(),
-            Filter::Gaussian { .. } => (0..=FILTER_TABLE)
-                .map(|i| filter.sample_offset(Vec2::splat(i as f32 / FILTER_TABLE as f32)).x)
-                .collect(),
+            Filter::Gaussian { radius, sigma } => {
+                // x = s·erf⁻¹(e·(2u − 1)), s = σ√2, e = erf(r/s) (`Filter::sample_offset`),
+                // so x′(u) = 2e·s·(√π/2)·exp((x/s)²) (d/dz erf⁻¹(z) = (√π/2)·exp(erf⁻¹(z)²)).
+                let s = f64::from(sigma) * std::f64::consts::SQRT_2;
+                let e = f64::from(erf((f64::from(radius) / s) as f32));
+                let h = 1.0 / FILTER_TABLE as f64;
+                (0..=FILTER_TABLE)
+                    .map(|i| {
+                        let x = filter.sample_offset(Vec2::splat(i as f32 / FILTER_TABLE as f32)).x;
+                        let slope = e * s * std::f64::consts::PI.sqrt() * (f64::from(x) / s).powi(2).exp();
+                        [x, (h * slope) as f32]
+                    })
+                    .collect()
+            }
         };
         Self { filter, inverse_cdf }
     }
@@ -127,8 +142,12 @@ impl FilterSampler {
             let t = u.clamp(0.0, 1.0) * FILTER_TABLE as f32;
             let i = (t as usize).min(FILTER_TABLE - 1);
             let f = t - i as f32;
-            let (a, b) = (self.inverse_cdf[i], self.inverse_cdf[i + 1]);
-            a + (b - a) * f
+            let ([a, ma], [b, mb]) = (self.inverse_cdf[i], self.inverse_cdf[i + 1]);
+            // The cubic Hermite polynomial through (0, a) and (1, b) with slopes ma and
+            // mb, in Horner form.
+            let c2 = 3.0 * (b - a) - 2.0 * ma - mb;
+            let c3 = 2.0 * (a - b) + ma + mb;
+            a + f * (ma + f * (c2 + f * c3))
         };
         Vec2::new(axis(u.x), axis(u.y))
     }
@@ -320,7 +339,7 @@ mod tests {
             let u = Vec2::new((i as f32 + 0.37) / 10_000.0, 1.0 - (i as f32 + 0.61) / 10_000.0);
             worst = worst.max((table.sample_offset(u) - f.sample_offset(u)).abs().max_element());
         }
-        assert!(worst < 2e-4, "{worst}");
+        assert!(worst < 4e-5, "{worst}");
         assert!(worst > 0.0, "the table is used");
         assert_eq!(table.sample_offset(Vec2::ZERO), f.sample_offset(Vec2::ZERO));
         let b = Filter::Box { radius: 0.5 };

@@ -3,6 +3,7 @@
 //! shadow ray finds unblocked, plus k_r times the radiance along the mirror direction, plus
 //! k_t times the radiance along the refracted direction, recursively up to a depth limit.
 
+use crate::light::LambertSample;
 use crate::material::Material;
 use crate::metal_rough::Lobes;
 use crate::optics::{fresnel_dielectric, reflect, refract};
@@ -121,23 +122,27 @@ impl<'a> Whitted<'a> {
 
     fn trace<Q: Queries>(&self, ray: &Ray, depth: u32, throughput: Vec3, path: &mut Path<'_, Q>) -> Vec3 {
         let settings = &self.scene.settings;
-        // The hit and its surface data as plain locals on the path without cut-outs (as an
-        // `Option` of a tuple they were copied through the stack, written field by field
-        // and read back 16 bytes at a time: a store-forwarding stall that perf put at 3–4 %
-        // of a Cornell box render's time on that one load).
-        let (hit, si, past_holes);
-        if self.scene.has_cutouts() {
-            let Some((h, s, r)) = self.closest_past_holes(ray, path) else {
+        // The two paths join on the hit and the ray alone, and the surface data is made
+        // after the join, once: joined with the cut-out path's result in memory, the
+        // surface data was written field by field and copied 16 bytes at a time, a
+        // store-forwarding stall (the copy's first wide load: 3–4 % of a Cornell box
+        // render's perf samples in the ninth session, 5.6 % again in the thirteenth, when
+        // the ray was copied the same way; a cut-out scene makes the surface data of its
+        // last hit twice).
+        let past_holes;
+        let (hit, ray) = if self.scene.has_cutouts() {
+            let Some((h, r)) = self.closest_past_holes(ray, path) else {
                 return self.scene.background(ray.dir);
             };
-            (hit, si, past_holes) = (h, s, r);
+            past_holes = r;
+            (h, &past_holes)
         } else {
             let Some(h) = path.q.closest_hit(self.accel, ray) else {
                 return self.scene.background(ray.dir);
             };
-            (hit, si, past_holes) = (h, self.scene.interaction(ray, &h), *ray);
-        }
-        let ray = &past_holes;
+            (h, ray)
+        };
+        let si = self.scene.interaction(ray, &hit);
         // A mix is one of its materials at each point (without mixes, `si`'s own).
         // The arguments by value: `&si` here cost 54 instructions per Cornell box camera
         // sample in this untaken branch (callgrind), by value 4.
@@ -189,16 +194,12 @@ impl<'a> Whitted<'a> {
         l
     }
 
-    /// The closest hit of `ray` that is not in a cut-out's hole, its surface data and the
-    /// ray that found it: past a hole, the ray goes on from the hole (at most
+    /// The closest hit of `ray` that is not in a cut-out's hole and the ray that found
+    /// it: past a hole, the ray goes on from the hole (at most
     /// `MAX_HOLES` times; then it is lost, as if it hit nothing). Only for scenes with
     /// cut-outs (out of line: the others never call it).
     #[inline(never)]
-    fn closest_past_holes<Q: Queries>(
-        &self,
-        ray: &Ray,
-        path: &mut Path<'_, Q>,
-    ) -> Option<(Hit, SurfaceInteraction, Ray)> {
+    fn closest_past_holes<Q: Queries>(&self, ray: &Ray, path: &mut Path<'_, Q>) -> Option<(Hit, Ray)> {
         let mut ray = *ray;
         for _ in 0..=MAX_HOLES {
             let hit = path.q.closest_hit(self.accel, &ray)?;
@@ -208,7 +209,7 @@ impl<'a> Whitted<'a> {
                     // Leave from the far side of the surface, along the same direction.
                     ray = spawn_ray(si.p, si.ng, ray.dir.normalize());
                 }
-                _ => return Some((hit, si, ray)),
+                _ => return Some((hit, ray)),
             }
         }
         None
@@ -271,15 +272,23 @@ impl<'a> Whitted<'a> {
                 } else {
                     Default::default()
                 };
-                let Some(s) = prepared.sample(si.p, u) else { continue };
-                let cos = ns.dot(s.wi);
-                // A light below the geometric surface is blocked by the surface itself.
-                if cos <= 0.0 || ng.dot(s.wi) <= 0.0 {
-                    continue;
-                }
+                // Without a highlight the surface needs only the sample's irradiance,
+                // which a rectangle light gives without a unit direction.
+                let s = if lobes.ks == Vec3::ZERO {
+                    let Some(s) = prepared.sample_lambert(si.p, ns, ng, u) else { continue };
+                    s
+                } else {
+                    let Some(s) = prepared.sample(si.p, u) else { continue };
+                    let cos = ns.dot(s.wi);
+                    // A light below the geometric surface is blocked by the surface itself.
+                    if cos <= 0.0 || ng.dot(s.wi) <= 0.0 {
+                        continue;
+                    }
+                    LambertSample { toward: s.wi, target: s.target, weight: s.weight, cos }
+                };
                 let shadow = match s.target {
                     Some(y) => origin.ray_to(y),
-                    None => origin.ray(s.wi),
+                    None => origin.ray(s.toward),
                 };
                 path.counts.shadow += 1;
                 if self.occluded(&shadow, s.target, path) {
@@ -287,10 +296,11 @@ impl<'a> Whitted<'a> {
                 }
                 let mut f = diffuse;
                 if lobes.ks != Vec3::ZERO {
-                    let r = reflect(-s.wi, ns);
-                    f += lobes.highlight(s.wi, wo) * (spec_norm * r.dot(wo).max(0.0).powf(exponent));
+                    // Here `toward` is the sample's unit direction.
+                    let r = reflect(-s.toward, ns);
+                    f += lobes.highlight(s.toward, wo) * (spec_norm * r.dot(wo).max(0.0).powf(exponent));
                 }
-                sum += f * s.weight * cos;
+                sum += f * s.weight * s.cos;
             }
             // One sample (every delta light, and area lights at `--light-samples 1`): the
             // mean is the sample itself, without a division on the path's critical chain.

@@ -94,6 +94,22 @@ pub struct LightSample {
     pub weight: Vec3,
 }
 
+/// One sampled connection from a shading point to a light, for a receiver that reflects
+/// the same in every direction (a Lambertian one): what it needs is the irradiance the
+/// sample brings, `weight · cos` (a [`LightSample`]'s weight times the cosine at the
+/// receiver), not the unit direction ([`PreparedLight::sample_lambert`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LambertSample {
+    /// The direction toward the light: for a light with a `target`, not necessarily unit.
+    pub toward: Vec3,
+    /// The point on the light the shadow ray ends at, or `None` for a light at infinity.
+    pub target: Option<Vec3>,
+    /// With `cos`, the sample's irradiance estimate `weight · cos`.
+    pub weight: Vec3,
+    /// The cosine at the receiver (1 where `weight` already holds it).
+    pub cos: f32,
+}
+
 /// The smooth falloff of a spot light between the inner and outer cones (pbrt-v4 §12.2.1:
 /// a smoothstep in cos θ).
 fn smoothstep(x: f32, a: f32, b: f32) -> f32 {
@@ -277,6 +293,43 @@ fn sample_rect(
     (cos_l > 0.0).then(|| LightSample { wi, target: Some(y), weight: radiance * (cos_l * area / d2) })
 }
 
+/// [`sample_rect`] for a Lambertian receiver at `p` with shading normal `ns` and
+/// geometric normal `ng`, without normalising the direction: for w = y − p, the cosines at
+/// the receiver and at the light are n_s·w / |w| and −n_l·w / |w|, so the irradiance
+/// L·A·cos θ·cos θ_l / d² is L·A·(n_s·w)(−n_l·w) / |w|⁴ (pbrt-v4 §6.1's area density
+/// converted to solid angle, as in `sample_rect`), and the three sign tests need no
+/// division at all. No square root: the normalisation that `sample_rect` makes was a
+/// square root and a division on the way from each hit to its shadow ray.
+#[allow(clippy::too_many_arguments, reason = "the rectangle's parts, computed once by the caller")]
+#[inline]
+fn sample_rect_lambert(
+    corner: Vec3,
+    edge_u: Vec3,
+    edge_v: Vec3,
+    normal: Vec3,
+    area: f32,
+    radiance: Vec3,
+    [p, ns, ng]: [Vec3; 3],
+    u: Vec2,
+) -> Option<LambertSample> {
+    let y = corner + u.x * edge_u + u.y * edge_v;
+    let w = y - p;
+    let (cos_s, cos_g, cos_l) = (ns.dot(w), ng.dot(w), -normal.dot(w));
+    // Each cosine's sign is its unnormalised product's; NaN fails them all.
+    if !(cos_s > 0.0 && cos_g > 0.0 && cos_l > 0.0) {
+        return None;
+    }
+    // 1/|w|² once, applied to each cosine's product, so |w|⁴ is never formed (it would
+    // overflow for |w| beyond about 10¹⁹).
+    let r = 1.0 / w.length_squared();
+    Some(LambertSample {
+        toward: w,
+        target: Some(y),
+        weight: radiance * (area * (cos_l * r) * (cos_s * r)),
+        cos: 1.0,
+    })
+}
+
 /// A light with what its sampling needs computed once, when the scene is built: for a
 /// rectangle its unit normal and area, a cross product, a square root and a division that
 /// [`Light::sample`] would repeat for every shadow ray (−2 % of the time of the pbrt
@@ -327,6 +380,35 @@ impl PreparedLight {
             ref other => other.sample(p, u),
         }
     }
+
+    /// The sample [`PreparedLight::sample`] takes for `u`, for a Lambertian receiver at
+    /// `p` with shading normal `ns` and geometric normal `ng` (both unit, on the side the
+    /// light is sampled from): `None` where that sample is `None` or the light is below
+    /// either normal (cos ≤ 0: a light below the geometric surface is blocked by the
+    /// surface itself). The irradiance of a rectangle or a set of emitting triangles is
+    /// computed without a unit direction (`sample_rect_lambert`,
+    /// [`TriangleEmitter::sample_lambert`]: equal to `weight · cos` up to rounding); every
+    /// other light returns its sample's weight and cosine as they are.
+    #[inline]
+    #[must_use]
+    pub fn sample_lambert(&self, p: Vec3, ns: Vec3, ng: Vec3, u: Vec2) -> Option<LambertSample> {
+        match self.light {
+            Light::Rect { corner, edge_u, edge_v, radiance, .. } => {
+                sample_rect_lambert(corner, edge_u, edge_v, self.normal, self.area, radiance, [p, ns, ng], u)
+            }
+            Light::Triangles { ref emitter, .. } => emitter.sample_lambert(p, ns, ng, u),
+            ref other => {
+                let s = other.sample(p, u)?;
+                let cos = ns.dot(s.wi);
+                (cos > 0.0 && ng.dot(s.wi) > 0.0).then_some(LambertSample {
+                    toward: s.wi,
+                    target: s.target,
+                    weight: s.weight,
+                    cos,
+                })
+            }
+        }
+    }
 }
 
 /// Samples the cone of directions from `p` that the sphere subtends, uniformly in solid
@@ -358,6 +440,8 @@ fn sample_sphere_light(sphere: &Sphere, radiance: Vec3, p: Vec3, u: Vec2) -> Opt
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::material::MaterialId;
+    use crate::mesh::Mesh;
     use crate::sampling::Rng;
 
     #[test]
@@ -378,6 +462,100 @@ mod tests {
                 let u = rng.next_vec2();
                 assert_eq!(prepared.sample(p, u), light.sample(p, u));
             }
+        }
+    }
+
+    /// A Lambertian receiver's sample is the light's own sample with its cosine: the same
+    /// decision (up to a sign that rounding could flip on a grazing light), the same
+    /// target, and for a rectangle an irradiance within rounding of weight · cos.
+    #[test]
+    fn a_lambert_sample_is_the_light_sample_times_its_cosine() {
+        let rect = Light::Rect {
+            corner: Vec3::new(-0.24, 1.98, -0.22),
+            edge_u: Vec3::new(0.47, 0.0, 0.0),
+            edge_v: Vec3::new(0.0, 0.0, 0.38),
+            radiance: Vec3::new(17.0, 12.0, 4.0),
+            samples: 16,
+        };
+        let sphere = Light::Sphere { sphere: Sphere::new(Vec3::Y, 0.5), radiance: Vec3::ONE, samples: 4 };
+        let point = Light::Point { position: Vec3::new(0.3, 1.5, -0.2), intensity: Vec3::splat(3.0) };
+        // Two triangles facing down and one, tilted, lit on both sides.
+        let mesh = |two_sided| {
+            let mut m = Mesh::quad(
+                Vec3::new(-0.3, 1.9, -0.2),
+                Vec3::new(0.6, 0.0, 0.0),
+                Vec3::new(0.0, 0.0, 0.5),
+                MaterialId(0),
+            );
+            m.positions.push(Vec3::new(0.4, 1.2, 0.3));
+            m.uvs.clear();
+            m.normals.clear();
+            m.indices.push([0, 1, m.positions.len() as u32 - 1]);
+            let emitter = TriangleEmitter::from_mesh(&m, Vec3::new(4.0, 3.0, 2.0), two_sided).unwrap();
+            Light::Triangles { emitter: Arc::new(emitter), samples: 1 }
+        };
+        let mesh_area = {
+            let [a, b, c] = [Vec3::new(-0.3, 1.9, -0.2), Vec3::new(0.3, 1.9, -0.2), Vec3::new(0.4, 1.2, 0.3)];
+            0.3 + 0.5 * (b - a).cross(c - a).length()
+        };
+        let mut rng = Rng::new(11, 2);
+        let unit = |rng: &mut Rng| {
+            Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 0.5, rng.next_f32() - 0.5).normalize_or(Vec3::Y)
+        };
+        for (which, light) in [rect, mesh(false), mesh(true), sphere, point].into_iter().enumerate() {
+            // The rectangle and the triangles compute their irradiance without a unit
+            // direction; the others return their samples as they are.
+            let unnormalised = which < 3;
+            let prepared = PreparedLight::new(light);
+            let (mut lit, mut tested) = (0, 0);
+            for k in 0..20_000 {
+                // Far below the light and far off to the side too, where |w|⁴ is large.
+                let scale = [1.0, 1e3, 1e-3][k % 3];
+                let p = Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 1.0, rng.next_f32() - 0.5) * scale;
+                let ns = unit(&mut rng);
+                let ng = (ns + 0.3 * unit(&mut rng)).normalize();
+                let u = rng.next_vec2();
+                let want = prepared.sample(p, u).and_then(|s| {
+                    let cos = ns.dot(s.wi);
+                    (cos > 0.0 && ng.dot(s.wi) > 0.0).then_some((s, cos))
+                });
+                let got = prepared.sample_lambert(p, ns, ng, u);
+                match (got, want) {
+                    (Some(g), Some((w, cos))) => {
+                        lit += 1;
+                        assert_eq!(g.target, w.target);
+                        assert!(g.toward.normalize().abs_diff_eq(w.wi, 1e-5), "{g:?} {w:?}");
+                        // Both cosines come from dot products that cancel at grazing angles,
+                        // so the rounding allowed grows as the smaller cosine shrinks.
+                        let cos_l = match which {
+                            0 => -prepared.normal.dot(w.wi),
+                            // weight = L·A·cos θ_l / d²
+                            1 | 2 => {
+                                w.weight.x * (w.target.unwrap() - p).length_squared() / (4.0 * mesh_area)
+                            }
+                            _ => 1.0,
+                        };
+                        let tolerance = 1e-6 + 4e-7 / cos.min(cos_l);
+                        let (a, b) = (g.weight * g.cos, w.weight * cos);
+                        assert!(
+                            (a - b).abs().max_element() <= tolerance * b.max_element(),
+                            "{a} against {b}"
+                        );
+                        if !unnormalised {
+                            assert_eq!((g.weight, g.cos, g.toward), (w.weight, cos, w.wi));
+                        }
+                    }
+                    (None, None) => {}
+                    (g, w) => {
+                        // Only a grazing sample may decide differently.
+                        let (s, _) = w.unwrap_or_else(|| (prepared.sample(p, u).unwrap(), 0.0));
+                        let grazing = ns.dot(s.wi).abs().min(ng.dot(s.wi).abs()) < 1e-6;
+                        assert!(grazing, "{g:?} against {w:?}");
+                    }
+                }
+                tested += 1;
+            }
+            assert!(lit > tested / 10, "{lit} of {tested} samples lit");
         }
     }
 

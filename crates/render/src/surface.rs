@@ -50,6 +50,21 @@ pub(crate) struct MeshSet {
     /// wait before the shadow rays' offset origin (perf: the most sampled instruction of
     /// the Cornell box render), for 12 bytes per triangle.
     geometric_normals: Vec<Vec3>,
+    /// Per mesh, whether its every triangle has three equal unit vertex normals (a box, a
+    /// wall, a faceted export): its shading normal is that normal, without interpolating
+    /// three equal vectors and normalising the result (a square root and a division on
+    /// the way from the hit to its shading).
+    faceted: Vec<bool>,
+}
+
+/// Whether every triangle of `mesh` has three bitwise equal vertex normals of unit length
+/// (within a few ULPs of 1 in the squared length, what a normalised `f32` vector has).
+fn is_faceted(mesh: &Mesh) -> bool {
+    !mesh.normals.is_empty()
+        && mesh.indices.iter().all(|t| {
+            let [n0, n1, n2] = t.map(|i| mesh.normals[i as usize]);
+            n0 == n1 && n1 == n2 && (n0.length_squared() - 1.0).abs() <= 4.0 * f32::EPSILON
+        })
 }
 
 /// The unit geometric normal of triangle (p₀, p₁, p₂), or zero if rounding collapsed it.
@@ -86,7 +101,8 @@ impl MeshSet {
                 mesh.indices.iter().map(|t| geometric_normal(t.map(|i| mesh.positions[i as usize])))
             })
             .collect();
-        Self { meshes, first_triangle, few_first, geometric_normals }
+        let faceted = meshes.iter().map(is_faceted).collect();
+        Self { meshes, first_triangle, few_first, geometric_normals, faceted }
     }
 
     /// The index of the mesh holding triangle `prim` (one of these meshes' triangles): the
@@ -108,17 +124,24 @@ impl MeshSet {
     /// index in it and its three vertex indices.
     #[inline(always)]
     fn triangle(&self, prim: u32) -> (&Mesh, usize, [usize; 3]) {
+        let (_, mesh, local, indices) = self.triangle_of(prim);
+        (mesh, local, indices)
+    }
+
+    /// [`MeshSet::triangle`] with the mesh's index in the set first.
+    #[inline(always)]
+    fn triangle_of(&self, prim: u32) -> (usize, &Mesh, usize, [usize; 3]) {
         let mesh_index = self.mesh_of(prim);
         let mesh = &self.meshes[mesh_index];
         let local = (prim - self.first_triangle[mesh_index]) as usize;
-        (mesh, local, mesh.indices[local].map(|i| i as usize))
+        (mesh_index, mesh, local, mesh.indices[local].map(|i| i as usize))
     }
 
     /// The surface data for `hit` of `ray` on triangle `hit.prim` of the primitive set
     /// these meshes were added to ([`MeshSet::new`]), which must be one of their triangles.
     #[inline(always)]
     pub(crate) fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
-        let (mesh, local, [i0, i1, i2]) = self.triangle(hit.prim);
+        let (mesh_index, mesh, local, [i0, i1, i2]) = self.triangle_of(hit.prim);
         // The mesh's own copy of the vertices `prims` was built from (the same values,
         // without a second index lookup).
         let [p0, p1, p2] = [i0, i1, i2].map(|i| mesh.positions[i]);
@@ -134,8 +157,12 @@ impl MeshSet {
         let ns = if mesh.normals.is_empty() {
             ng
         } else {
-            let n = w * mesh.normals[i0] + u * mesh.normals[i1] + v * mesh.normals[i2];
-            let n = n.try_normalize().unwrap_or(ng);
+            let n = if self.faceted[mesh_index] {
+                mesh.normals[i0]
+            } else {
+                let n = w * mesh.normals[i0] + u * mesh.normals[i1] + v * mesh.normals[i2];
+                n.try_normalize().unwrap_or(ng)
+            };
             // Vertex normals decide which side is the front (pbrt-v4 §6.5.3).
             if ng.dot(n) < 0.0 {
                 ng = -ng;
@@ -220,6 +247,55 @@ mod tests {
                 want.to_array().map(f32::to_bits),
                 "triangle {prim}"
             );
+        }
+    }
+
+    /// A mesh whose every triangle has three equal unit vertex normals shades with that
+    /// normal as it is; any other interpolates and normalises (within rounding of the
+    /// same normal where the three are equal but not unit).
+    #[test]
+    fn a_faceted_mesh_shades_with_its_vertex_normal_and_others_interpolate() {
+        let positions = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::new(1.0, 1.0, 0.0)];
+        let n = Vec3::new(0.6, 0.0, 0.8); // unit to the bit
+        assert_eq!(n.length_squared(), 1.0);
+        let tilted = Vec3::new(0.0, 0.6, 0.8);
+        let with_normals = |normals: Vec<Vec3>| Mesh {
+            positions: positions.clone(),
+            normals,
+            indices: vec![[0, 1, 2], [1, 3, 2]],
+            materials: vec![MaterialId(0)],
+            ..Mesh::default()
+        };
+        let cases = [
+            (vec![n; 4], true),
+            (vec![n * 2.0; 4], false),                // equal, not unit
+            (vec![n, n, n, tilted], false),           // one triangle's normals differ
+            (vec![tilted, tilted, tilted, n], false), // the first is faceted, the second not
+            (Vec::new(), false),                      // no vertex normals
+        ];
+        let ray = Ray::new(Vec3::new(0.3, 0.3, 5.0), Vec3::NEG_Z);
+        for (normals, faceted) in cases {
+            let mesh = with_normals(normals.clone());
+            assert_eq!(is_faceted(&mesh), faceted, "{normals:?}");
+            let mut prims = PrimitiveSet::new(whitted_geom::TriangleTest::Watertight);
+            let set = MeshSet::new(vec![mesh.clone()], &mut prims).unwrap();
+            assert_eq!(set.faceted, vec![faceted]);
+            for (prim, (u, v)) in [(0, (0.2, 0.3)), (1, (0.35, 0.4)), (0, (0.7, 0.1))] {
+                let si = set.interaction(&ray, &Hit { t: 5.0, u, v, prim });
+                let [i0, i1, i2] = mesh.indices[prim as usize].map(|i| i as usize);
+                let want = if normals.is_empty() {
+                    si.ng
+                } else if faceted {
+                    normals[i0]
+                } else {
+                    ((1.0 - u - v) * normals[i0] + u * normals[i1] + v * normals[i2]).normalize()
+                };
+                assert_eq!(
+                    si.ns.to_array().map(f32::to_bits),
+                    want.to_array().map(f32::to_bits),
+                    "{normals:?}"
+                );
+            }
         }
     }
 
