@@ -301,7 +301,7 @@ fn sample_rect(
 /// division at all. No square root: the normalisation that `sample_rect` makes was a
 /// square root and a division on the way from each hit to its shadow ray.
 #[allow(clippy::too_many_arguments, reason = "the rectangle's parts, computed once by the caller")]
-#[inline]
+#[inline(always)]
 fn sample_rect_lambert(
     corner: Vec3,
     edge_u: Vec3,
@@ -389,25 +389,35 @@ impl PreparedLight {
     /// computed without a unit direction (`sample_rect_lambert`,
     /// [`TriangleEmitter::sample_lambert`]: equal to `weight · cos` up to rounding); every
     /// other light returns its sample's weight and cosine as they are.
-    #[inline]
+    ///
+    /// The rectangle's sample is made inline, the others' out of line: as one function
+    /// the compiler kept it out of line, and its 44-byte answer came back through memory
+    /// (5 % of a Cornell box render's perf samples in that function).
+    #[inline(always)]
     #[must_use]
     pub fn sample_lambert(&self, p: Vec3, ns: Vec3, ng: Vec3, u: Vec2) -> Option<LambertSample> {
         match self.light {
             Light::Rect { corner, edge_u, edge_v, radiance, .. } => {
                 sample_rect_lambert(corner, edge_u, edge_v, self.normal, self.area, radiance, [p, ns, ng], u)
             }
-            Light::Triangles { ref emitter, .. } => emitter.sample_lambert(p, ns, ng, u),
-            ref other => {
-                let s = other.sample(p, u)?;
-                let cos = ns.dot(s.wi);
-                (cos > 0.0 && ng.dot(s.wi) > 0.0).then_some(LambertSample {
-                    toward: s.wi,
-                    target: s.target,
-                    weight: s.weight,
-                    cos,
-                })
-            }
+            _ => self.sample_lambert_other(p, ns, ng, u),
         }
+    }
+
+    /// [`PreparedLight::sample_lambert`] for every light but a rectangle.
+    #[inline(never)]
+    fn sample_lambert_other(&self, p: Vec3, ns: Vec3, ng: Vec3, u: Vec2) -> Option<LambertSample> {
+        if let Light::Triangles { ref emitter, .. } = self.light {
+            return emitter.sample_lambert(p, ns, ng, u);
+        }
+        let s = self.light.sample(p, u)?;
+        let cos = ns.dot(s.wi);
+        (cos > 0.0 && ng.dot(s.wi) > 0.0).then_some(LambertSample {
+            toward: s.wi,
+            target: s.target,
+            weight: s.weight,
+            cos,
+        })
     }
 }
 
