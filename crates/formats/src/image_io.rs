@@ -49,13 +49,74 @@ pub fn srgb_to_linear(x: f32) -> f32 {
     if x <= 0.040_45 { x / 12.92 } else { ((x + 0.055) / 1.055).powf(2.4) }
 }
 
-/// A linear value as an 8-bit sRGB code: scaled by `gain`, clamped, encoded, rounded.
+/// The 8-bit code of a linear value in [0, 1]: the transfer function, scaled and rounded.
+#[inline]
+fn srgb8_code(v: f32) -> u8 {
+    (linear_to_srgb(v) * 255.0 + 0.5) as u8
+}
+
+/// Mantissa bits of a value that pick its bucket in [`Srgb8Table`].
+const BUCKET_BITS: u32 = 8;
+
+/// The 8-bit codes by table: for k = 1 ..= 255 the least linear value in [0, 1] whose code
+/// is k or more (`thresholds[k]`), and the code at the start of each bucket of the floats
+/// from `thresholds[1]` to 1 (a bucket: the values that share their exponent and first
+/// `BUCKET_BITS` mantissa bits). Every bucket holds at most one threshold (checked as the
+/// table is made), so the code of v is its bucket's, plus one if v reaches the next
+/// threshold. The code is non-decreasing in the value (`linear_to_srgb` is monotonic, and
+/// so are its rounded `f32` steps; the tests check every threshold's neighbours and a
+/// stride through all of [0, 1]), so this is the transfer function's code to the bit.
+struct Srgb8Table {
+    thresholds: [f32; 257],
+    first_bucket: u32,
+    codes: Vec<u8>,
+}
+
+fn srgb8_table() -> &'static Srgb8Table {
+    static TABLE: std::sync::OnceLock<Srgb8Table> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        // Above 1 nothing is reached: the values are clamped to [0, 1].
+        let mut thresholds = [f32::INFINITY; 257];
+        thresholds[0] = 0.0;
+        for (k, slot) in thresholds.iter_mut().enumerate().take(256).skip(1) {
+            // The least bit pattern in [0, 1.0] whose value has a code of k or more.
+            let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if usize::from(srgb8_code(f32::from_bits(mid))) >= k { hi = mid } else { lo = mid + 1 }
+            }
+            *slot = f32::from_bits(lo);
+        }
+        let shift = 23 - BUCKET_BITS;
+        let first_bucket = thresholds[1].to_bits() >> shift;
+        let codes = (first_bucket..=1.0f32.to_bits() >> shift)
+            .map(|bucket| {
+                let start = f32::from_bits(bucket << shift);
+                let end = f32::from_bits(((bucket + 1) << shift) - 1).min(1.0);
+                let code = srgb8_code(start);
+                debug_assert!(
+                    u16::from(srgb8_code(end)) <= u16::from(code) + 1,
+                    "two thresholds in one bucket"
+                );
+                code
+            })
+            .collect();
+        Srgb8Table { thresholds, first_bucket, codes }
+    })
+}
+
+/// A linear value as an 8-bit sRGB code: scaled by `gain`, clamped, encoded, rounded. By
+/// table ([`Srgb8Table`]): one lookup and one comparison, the same code as the transfer
+/// function's (a `powf` per channel), to the bit.
 #[inline]
 #[must_use]
 pub fn to_srgb8(x: f32, gain: f32) -> u8 {
     let v = (x * gain).clamp(0.0, 1.0);
     let v = if v.is_nan() { 0.0 } else { v };
-    (linear_to_srgb(v) * 255.0 + 0.5) as u8
+    let t = srgb8_table();
+    let Some(bucket) = (v.to_bits() >> (23 - BUCKET_BITS)).checked_sub(t.first_bucket) else { return 0 };
+    let code = t.codes.get(bucket as usize).copied().unwrap_or(255);
+    code + u8::from(v >= t.thresholds[usize::from(code) + 1])
 }
 
 /// The 8-bit sRGB bytes (RGB, row by row from the top) of linear `pixels` with an exposure
@@ -63,7 +124,11 @@ pub fn to_srgb8(x: f32, gain: f32) -> u8 {
 #[must_use]
 pub fn srgb8_bytes(pixels: &[Vec3], exposure: f32) -> Vec<u8> {
     let gain = exposure.exp2();
-    pixels.iter().flat_map(|p| [to_srgb8(p.x, gain), to_srgb8(p.y, gain), to_srgb8(p.z, gain)]).collect()
+    let mut bytes = Vec::with_capacity(3 * pixels.len());
+    for p in pixels {
+        bytes.extend([to_srgb8(p.x, gain), to_srgb8(p.y, gain), to_srgb8(p.z, gain)]);
+    }
+    bytes
 }
 
 fn io_err(path: &Path, e: impl std::fmt::Display) -> FormatError {
@@ -347,6 +412,28 @@ pub fn read_png_rgb8(path: &Path) -> Result<(u32, u32, Vec<u8>), FormatError> {
 mod tests {
     use super::*;
 
+    /// The thresholds' code is the transfer function's: at every threshold and its
+    /// neighbours, and at a stride of the floats through [0, 1].
+    #[test]
+    fn the_srgb8_thresholds_give_the_transfer_functions_code() {
+        let code = |v: f32| to_srgb8(v, 1.0);
+        let t = &srgb8_table().thresholds;
+        for (k, &v) in t.iter().enumerate().skip(1).take(255) {
+            assert_eq!(usize::from(srgb8_code(v)), k, "threshold {k} at {v}");
+            let below = f32::from_bits(v.to_bits() - 1);
+            assert_eq!(usize::from(srgb8_code(below)), k - 1, "below threshold {k}");
+            for b in v.to_bits().saturating_sub(3)..=v.to_bits() + 3 {
+                let x = f32::from_bits(b).min(1.0);
+                assert_eq!(code(x), srgb8_code(x), "{x}");
+            }
+        }
+        let one = 1.0f32.to_bits();
+        for b in (0..=one).step_by(257).chain([one]) {
+            let x = f32::from_bits(b);
+            assert_eq!(code(x), srgb8_code(x), "{x}");
+        }
+    }
+
     fn temp(name: &str) -> std::path::PathBuf {
         let dir = std::env::temp_dir().join(format!("whitted-img-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -364,6 +451,8 @@ mod tests {
         assert_eq!(to_srgb8(0.5, 1.0), 188);
         assert_eq!(to_srgb8(0.25, 2.0), 188, "one stop of exposure doubles");
         assert_eq!(to_srgb8(f32::NAN, 1.0), 0);
+        assert_eq!(to_srgb8(-1.0, 1.0), 0);
+        assert_eq!(to_srgb8(f32::INFINITY, 1.0), 255);
         for x in [0.0f32, 0.001, 0.2, 0.7, 1.0] {
             assert!((srgb_to_linear(linear_to_srgb(x)) - x).abs() < 1e-6);
         }
