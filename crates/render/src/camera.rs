@@ -289,7 +289,13 @@ impl Camera {
 /// film point's pinhole direction (perspective) or origin (orthographic) is one affine map
 /// of the film point, at0 + x·per_x + y·per_y, computed once instead of per sample with
 /// two divisions (about 4 % of a Cornell box render's instructions, callgrind). The rays
-/// are those of [`Camera::generate_ray`] up to rounding (a few ULPs of the direction).
+/// are those of [`Camera::generate_ray`] up to rounding (a few ULPs of the direction),
+/// except that a perspective pinhole ray's direction is not normalised: every consumer
+/// of a camera ray takes a direction of any length (the walks and the primitive tests,
+/// the sphere's surface point, the integrator, which normalises where shading needs a
+/// unit direction, the environment lookup, the depth AOV as t·|d|, the thin lens), and
+/// the square root and division were on the way from each camera sample to its walk
+/// (about 5 % of a one-thread Cornell box render, 15 alternating rounds).
 #[derive(Clone, Copy, Debug)]
 pub struct FilmRays {
     camera: Camera,
@@ -305,7 +311,8 @@ impl FilmRays {
     pub fn pinhole(&self, film: Vec2) -> Ray {
         let at = self.at0 + self.per_x * film.x + self.per_y * film.y;
         match self.camera.projection {
-            Projection::Perspective { .. } => Ray::new(self.camera.eye, at.normalize()),
+            // Not normalised (see the type's documentation).
+            Projection::Perspective { .. } => Ray::new(self.camera.eye, at),
             Projection::Orthographic { .. } => Ray::new(at, self.camera.forward),
         }
     }
@@ -393,8 +400,9 @@ mod tests {
                     let close = |x: Vec3, y: Vec3| {
                         (x - y).abs().max_element() <= 4e-6 * y.abs().max_element().max(1.0)
                     };
+                    // The film rays' pinhole directions are not normalised.
                     assert!(
-                        close(a.origin, b.origin) && close(a.dir, b.dir),
+                        close(a.origin, b.origin) && close(a.dir, b.dir.normalize()),
                         "{camera:?} at {film}: {a:?} against {b:?}"
                     );
                 }
