@@ -140,7 +140,9 @@ impl FilterSampler {
         }
         let axis = |u: f32| {
             let t = u.clamp(0.0, 1.0) * FILTER_TABLE as f32;
-            let i = (t as usize).min(FILTER_TABLE - 1);
+            // Through `u32`: the same index for t in [0, FILTER_TABLE] (and NaN), where a
+            // saturating conversion to `usize` takes a dozen instructions on x86-64.
+            let i = (t as u32 as usize).min(FILTER_TABLE - 1);
             let f = t - i as f32;
             let ([a, ma], [b, mb]) = (self.inverse_cdf[i], self.inverse_cdf[i + 1]);
             // The cubic Hermite polynomial through (0, a) and (1, b) with slopes ma and
