@@ -252,8 +252,7 @@ impl Light {
                 })
             }
             Self::Rect { corner, edge_u, edge_v, radiance, .. } => {
-                let (normal, area) = rect_frame(edge_u, edge_v);
-                sample_rect(corner, edge_u, edge_v, normal, area, radiance, p, u)
+                RectFrame::new(corner, edge_u, edge_v, radiance).sample(p, u)
             }
             Self::Sphere { sphere, radiance, .. } => sample_sphere_light(&sphere, radiance, p, u),
             Self::Triangles { ref emitter, .. } => emitter.sample(p, u),
@@ -264,70 +263,69 @@ impl Light {
     }
 }
 
-/// A rectangle light's unit normal (the side it emits to) and area.
-fn rect_frame(edge_u: Vec3, edge_v: Vec3) -> (Vec3, f32) {
-    let n_area = edge_u.cross(edge_v);
-    let area = n_area.length();
-    (n_area / area, area)
-}
-
-/// A point of the rectangle, uniform in area: density 1/A, converted to solid angle by
-/// cos θ_l / d² (pbrt-v4 §6.1, area sampling converted to solid angle).
-#[allow(clippy::too_many_arguments, reason = "the rectangle's parts, computed once by the caller")]
-#[inline]
-fn sample_rect(
+/// A rectangle light's parts, with its unit normal (the side it emits to) and area.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RectFrame {
     corner: Vec3,
     edge_u: Vec3,
     edge_v: Vec3,
     normal: Vec3,
     area: f32,
     radiance: Vec3,
-    p: Vec3,
-    u: Vec2,
-) -> Option<LightSample> {
-    let y = corner + u.x * edge_u + u.y * edge_v;
-    let to = y - p;
-    let d2 = to.length_squared();
-    let wi = to.try_normalize()?;
-    let cos_l = -wi.dot(normal);
-    (cos_l > 0.0).then(|| LightSample { wi, target: Some(y), weight: radiance * (cos_l * area / d2) })
 }
 
-/// [`sample_rect`] for a Lambertian receiver at `p` with shading normal `ns` and
-/// geometric normal `ng`, without normalising the direction: for w = y − p, the cosines at
-/// the receiver and at the light are n_s·w / |w| and −n_l·w / |w|, so the irradiance
-/// L·A·cos θ·cos θ_l / d² is L·A·(n_s·w)(−n_l·w) / |w|⁴ (pbrt-v4 §6.1's area density
-/// converted to solid angle, as in `sample_rect`), and the three sign tests need no
-/// division at all. No square root: the normalisation that `sample_rect` makes was a
-/// square root and a division on the way from each hit to its shadow ray.
-#[allow(clippy::too_many_arguments, reason = "the rectangle's parts, computed once by the caller")]
-#[inline(always)]
-fn sample_rect_lambert(
-    corner: Vec3,
-    edge_u: Vec3,
-    edge_v: Vec3,
-    normal: Vec3,
-    area: f32,
-    radiance: Vec3,
-    [p, ns, ng]: [Vec3; 3],
-    u: Vec2,
-) -> Option<LambertSample> {
-    let y = corner + u.x * edge_u + u.y * edge_v;
-    let w = y - p;
-    let (cos_s, cos_g, cos_l) = (ns.dot(w), ng.dot(w), -normal.dot(w));
-    // Each cosine's sign is its unnormalised product's; NaN fails them all.
-    if !(cos_s > 0.0 && cos_g > 0.0 && cos_l > 0.0) {
-        return None;
+impl RectFrame {
+    /// The rectangle `corner + s·edge_u + t·edge_v` emitting `radiance`.
+    fn new(corner: Vec3, edge_u: Vec3, edge_v: Vec3, radiance: Vec3) -> Self {
+        let n_area = edge_u.cross(edge_v);
+        let area = n_area.length();
+        Self { corner, edge_u, edge_v, normal: n_area / area, area, radiance }
     }
-    // 1/|w|² once, applied to each cosine's product, so |w|⁴ is never formed (it would
-    // overflow for |w| beyond about 10¹⁹).
-    let r = 1.0 / w.length_squared();
-    Some(LambertSample {
-        toward: w,
-        target: Some(y),
-        weight: radiance * (area * (cos_l * r) * (cos_s * r)),
-        cos: 1.0,
-    })
+
+    /// The point of the rectangle at `u` ∈ [0, 1)².
+    #[inline(always)]
+    fn point(&self, u: Vec2) -> Vec3 {
+        self.corner + u.x * self.edge_u + u.y * self.edge_v
+    }
+
+    /// A point of the rectangle, uniform in area: density 1/A, converted to solid angle
+    /// by cos θ_l / d² (pbrt-v4 §6.1, area sampling converted to solid angle).
+    #[inline]
+    fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
+        let y = self.point(u);
+        let to = y - p;
+        let d2 = to.length_squared();
+        let wi = to.try_normalize()?;
+        let cos_l = -wi.dot(self.normal);
+        (cos_l > 0.0).then(|| LightSample {
+            wi,
+            target: Some(y),
+            weight: self.radiance * (cos_l * self.area / d2),
+        })
+    }
+
+    /// [`RectFrame::sample`] for a Lambertian receiver at `p` with shading normal `ns` and
+    /// geometric normal `ng`, without normalising the direction: for w = y − p, the cosines
+    /// at the receiver and at the light are n_s·w / |w| and −n_l·w / |w|, so the
+    /// irradiance L·A·cos θ·cos θ_l / d² is L·A·(n_s·w)(−n_l·w) / |w|⁴ (pbrt-v4 §6.1's area
+    /// density converted to solid angle, as in `sample`), and the three sign tests need
+    /// no division at all. No square root: the normalisation that `sample` makes was a
+    /// square root and a division on the way from each hit to its shadow ray.
+    #[inline(always)]
+    fn sample_lambert(&self, [p, ns, ng]: [Vec3; 3], u: Vec2) -> Option<LambertSample> {
+        let y = self.point(u);
+        let w = y - p;
+        let (cos_s, cos_g, cos_l) = (ns.dot(w), ng.dot(w), -self.normal.dot(w));
+        // Each cosine's sign is its unnormalised product's; NaN fails them all.
+        if !(cos_s > 0.0 && cos_g > 0.0 && cos_l > 0.0) {
+            return None;
+        }
+        // 1/|w|² once, applied to each cosine's product, so |w|⁴ is never formed (it
+        // would overflow for |w| beyond about 10¹⁹).
+        let r = 1.0 / w.length_squared();
+        let weight = self.radiance * (self.area * (cos_l * r) * (cos_s * r));
+        Some(LambertSample { toward: w, target: Some(y), weight, cos: 1.0 })
+    }
 }
 
 /// A light with what its sampling needs computed once, when the scene is built: for a
@@ -338,8 +336,8 @@ fn sample_rect_lambert(
 #[derive(Clone, Debug, PartialEq)]
 pub struct PreparedLight {
     light: Light,
-    normal: Vec3,
-    area: f32,
+    /// A rectangle's parts, normal and area.
+    rect: Option<RectFrame>,
     /// The strata of the light's shadow rays, made once rather than per shading point (a
     /// square root, a rounding that is a library call without SSE4.1, and a division).
     strata: Strata,
@@ -349,11 +347,13 @@ impl PreparedLight {
     /// `light`, prepared.
     #[must_use]
     pub fn new(light: Light) -> Self {
-        let (normal, area) = match light {
-            Light::Rect { edge_u, edge_v, .. } => rect_frame(edge_u, edge_v),
-            _ => (Vec3::ZERO, 0.0),
+        let rect = match light {
+            Light::Rect { corner, edge_u, edge_v, radiance, .. } => {
+                Some(RectFrame::new(corner, edge_u, edge_v, radiance))
+            }
+            _ => None,
         };
-        Self { strata: Strata::new(light.sample_count()), light, normal, area }
+        Self { strata: Strata::new(light.sample_count()), light, rect }
     }
 
     /// The strata of the light's samples.
@@ -373,11 +373,9 @@ impl PreparedLight {
     #[inline]
     #[must_use]
     pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
-        match self.light {
-            Light::Rect { corner, edge_u, edge_v, radiance, .. } => {
-                sample_rect(corner, edge_u, edge_v, self.normal, self.area, radiance, p, u)
-            }
-            ref other => other.sample(p, u),
+        match &self.rect {
+            Some(rect) => rect.sample(p, u),
+            None => self.light.sample(p, u),
         }
     }
 
@@ -386,7 +384,7 @@ impl PreparedLight {
     /// light is sampled from): `None` where that sample is `None` or the light is below
     /// either normal (cos ≤ 0: a light below the geometric surface is blocked by the
     /// surface itself). The irradiance of a rectangle or a set of emitting triangles is
-    /// computed without a unit direction (`sample_rect_lambert`,
+    /// computed without a unit direction (`RectFrame::sample_lambert`,
     /// [`TriangleEmitter::sample_lambert`]: equal to `weight · cos` up to rounding); every
     /// other light returns its sample's weight and cosine as they are.
     ///
@@ -396,11 +394,9 @@ impl PreparedLight {
     #[inline(always)]
     #[must_use]
     pub fn sample_lambert(&self, p: Vec3, ns: Vec3, ng: Vec3, u: Vec2) -> Option<LambertSample> {
-        match self.light {
-            Light::Rect { corner, edge_u, edge_v, radiance, .. } => {
-                sample_rect_lambert(corner, edge_u, edge_v, self.normal, self.area, radiance, [p, ns, ng], u)
-            }
-            _ => self.sample_lambert_other(p, ns, ng, u),
+        match &self.rect {
+            Some(rect) => rect.sample_lambert([p, ns, ng], u),
+            None => self.sample_lambert_other(p, ns, ng, u),
         }
     }
 
@@ -454,16 +450,25 @@ mod tests {
     use crate::mesh::Mesh;
     use crate::sampling::Rng;
 
-    #[test]
-    fn a_prepared_light_samples_as_the_light_does() {
-        let rect = Light::Rect {
+    /// A small rectangle light facing down from a ceiling at y = 1.98.
+    fn ceiling_rect() -> Light {
+        Light::Rect {
             corner: Vec3::new(-0.24, 1.98, -0.22),
             edge_u: Vec3::new(0.47, 0.0, 0.0),
             edge_v: Vec3::new(0.0, 0.0, 0.38),
             radiance: Vec3::new(17.0, 12.0, 4.0),
             samples: 16,
-        };
-        let sphere = Light::Sphere { sphere: Sphere::new(Vec3::Y, 0.5), radiance: Vec3::ONE, samples: 4 };
+        }
+    }
+
+    /// A sphere light of radius 0.5 at y = 1.
+    fn sphere_light() -> Light {
+        Light::Sphere { sphere: Sphere::new(Vec3::Y, 0.5), radiance: Vec3::ONE, samples: 4 }
+    }
+
+    #[test]
+    fn a_prepared_light_samples_as_the_light_does() {
+        let (rect, sphere) = (ceiling_rect(), sphere_light());
         let mut rng = Rng::new(3, 5);
         for light in [rect, sphere] {
             let prepared = PreparedLight::new(light.clone());
@@ -480,14 +485,7 @@ mod tests {
     /// target, and for a rectangle an irradiance within rounding of weight · cos.
     #[test]
     fn a_lambert_sample_is_the_light_sample_times_its_cosine() {
-        let rect = Light::Rect {
-            corner: Vec3::new(-0.24, 1.98, -0.22),
-            edge_u: Vec3::new(0.47, 0.0, 0.0),
-            edge_v: Vec3::new(0.0, 0.0, 0.38),
-            radiance: Vec3::new(17.0, 12.0, 4.0),
-            samples: 16,
-        };
-        let sphere = Light::Sphere { sphere: Sphere::new(Vec3::Y, 0.5), radiance: Vec3::ONE, samples: 4 };
+        let (rect, sphere) = (ceiling_rect(), sphere_light());
         let point = Light::Point { position: Vec3::new(0.3, 1.5, -0.2), intensity: Vec3::splat(3.0) };
         // Two triangles facing down and one, tilted, lit on both sides.
         let mesh = |two_sided| {
@@ -538,7 +536,7 @@ mod tests {
                         // Both cosines come from dot products that cancel at grazing angles,
                         // so the rounding allowed grows as the smaller cosine shrinks.
                         let cos_l = match which {
-                            0 => -prepared.normal.dot(w.wi),
+                            0 => -prepared.rect.unwrap().normal.dot(w.wi),
                             // weight = L·A·cos θ_l / d²
                             1 | 2 => {
                                 w.weight.x * (w.target.unwrap() - p).length_squared() / (4.0 * mesh_area)
