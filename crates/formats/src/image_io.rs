@@ -106,7 +106,7 @@ fn srgb8_table() -> &'static Srgb8Table {
 }
 
 /// A linear value as an 8-bit sRGB code: scaled by `gain`, clamped, encoded, rounded. By
-/// table ([`Srgb8Table`]): one lookup and one comparison, the same code as the transfer
+/// table (`Srgb8Table`): one lookup and one comparison, the same code as the transfer
 /// function's (a `powf` per channel), to the bit.
 #[inline]
 #[must_use]

@@ -273,7 +273,7 @@ impl<'a> Whitted<'a> {
                     Default::default()
                 };
                 // Without a highlight the surface needs only the sample's irradiance,
-                // which a rectangle light gives without a unit direction.
+                // which rectangle and triangle lights give without a unit direction.
                 let s = if lobes.ks == Vec3::ZERO {
                     let Some(s) = prepared.sample_lambert(si.p, ns, ng, u) else { continue };
                     s
