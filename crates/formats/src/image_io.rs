@@ -111,9 +111,14 @@ fn srgb8_table() -> &'static Srgb8Table {
 #[inline]
 #[must_use]
 pub fn to_srgb8(x: f32, gain: f32) -> u8 {
+    srgb8_by_table(srgb8_table(), x, gain)
+}
+
+/// [`to_srgb8`] with the table in hand (fetched once per image, not once per channel).
+#[inline]
+fn srgb8_by_table(t: &Srgb8Table, x: f32, gain: f32) -> u8 {
     let v = (x * gain).clamp(0.0, 1.0);
     let v = if v.is_nan() { 0.0 } else { v };
-    let t = srgb8_table();
     let Some(bucket) = (v.to_bits() >> (23 - BUCKET_BITS)).checked_sub(t.first_bucket) else { return 0 };
     let code = t.codes.get(bucket as usize).copied().unwrap_or(255);
     code + u8::from(v >= t.thresholds[usize::from(code) + 1])
@@ -123,10 +128,10 @@ pub fn to_srgb8(x: f32, gain: f32) -> u8 {
 /// of `exposure` stops (a gain of 2^exposure).
 #[must_use]
 pub fn srgb8_bytes(pixels: &[Vec3], exposure: f32) -> Vec<u8> {
-    let gain = exposure.exp2();
+    let (gain, t) = (exposure.exp2(), srgb8_table());
     let mut bytes = Vec::with_capacity(3 * pixels.len());
     for p in pixels {
-        bytes.extend([to_srgb8(p.x, gain), to_srgb8(p.y, gain), to_srgb8(p.z, gain)]);
+        bytes.extend([p.x, p.y, p.z].map(|c| srgb8_by_table(t, c, gain)));
     }
     bytes
 }

@@ -136,19 +136,33 @@ impl TriangleEmitter {
         (i, rest.clamp(0.0, 1.0 - f32::EPSILON / 2.0))
     }
 
+    /// The triangle and the point of it that `u` ∈ [0, 1)² picks, uniform in area over
+    /// the set.
+    #[inline]
+    fn point(&self, u: Vec2) -> (usize, Vec3) {
+        let (i, ux) = self.pick(u.x);
+        let [a, b, c] = self.triangles[i];
+        let (b0, b1) = uniform_triangle(Vec2::new(ux, u.y));
+        (i, b0 * a + b1 * b + (1.0 - b0 - b1) * c)
+    }
+
+    /// The cosine at triangle `i` of the direction `toward` it from a receiver, on its
+    /// emitting side (either side for a two-sided emitter); `toward`'s length scales it.
+    #[inline]
+    fn cos_emitted(&self, i: usize, toward: Vec3) -> f32 {
+        let cos = -toward.dot(self.normals[i]);
+        if self.two_sided { cos.abs() } else { cos }
+    }
+
     /// A point of the set uniform in area, as seen from `p`, with `u` ∈ [0, 1)². `None`
     /// when the point's emitting side faces away from `p`.
     #[must_use]
     pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
-        let (i, ux) = self.pick(u.x);
-        let [a, b, c] = self.triangles[i];
-        let (b0, b1) = uniform_triangle(Vec2::new(ux, u.y));
-        let y = b0 * a + b1 * b + (1.0 - b0 - b1) * c;
+        let (i, y) = self.point(u);
         let to = y - p;
         let d2 = to.length_squared();
         let wi = to.try_normalize()?;
-        let cos = -wi.dot(self.normals[i]);
-        let cos_l = if self.two_sided { cos.abs() } else { cos };
+        let cos_l = self.cos_emitted(i, wi);
         (cos_l > 0.0).then(|| LightSample {
             wi,
             target: Some(y),
@@ -163,13 +177,9 @@ impl TriangleEmitter {
     /// `None` or the point is below either normal.
     #[must_use]
     pub fn sample_lambert(&self, p: Vec3, ns: Vec3, ng: Vec3, u: Vec2) -> Option<LambertSample> {
-        let (i, ux) = self.pick(u.x);
-        let [a, b, c] = self.triangles[i];
-        let (b0, b1) = uniform_triangle(Vec2::new(ux, u.y));
-        let y = b0 * a + b1 * b + (1.0 - b0 - b1) * c;
+        let (i, y) = self.point(u);
         let w = y - p;
-        let cos = -w.dot(self.normals[i]);
-        let (cos_s, cos_g, cos_l) = (ns.dot(w), ng.dot(w), if self.two_sided { cos.abs() } else { cos });
+        let (cos_s, cos_g, cos_l) = (ns.dot(w), ng.dot(w), self.cos_emitted(i, w));
         // Each cosine's sign is its unnormalised product's; NaN fails them all.
         if !(cos_s > 0.0 && cos_g > 0.0 && cos_l > 0.0) {
             return None;

@@ -3,7 +3,6 @@
 //! shadow ray finds unblocked, plus k_r times the radiance along the mirror direction, plus
 //! k_t times the radiance along the refracted direction, recursively up to a depth limit.
 
-use crate::light::LambertSample;
 use crate::material::Material;
 use crate::metal_rough::Lobes;
 use crate::optics::{fresnel_dielectric, reflect, refract};
@@ -275,17 +274,11 @@ impl<'a> Whitted<'a> {
                 // Without a highlight the surface needs only the sample's irradiance,
                 // which rectangle and triangle lights give without a unit direction.
                 let s = if lobes.ks == Vec3::ZERO {
-                    let Some(s) = prepared.sample_lambert(si.p, ns, ng, u) else { continue };
-                    s
+                    prepared.sample_lambert(si.p, ns, ng, u)
                 } else {
-                    let Some(s) = prepared.sample(si.p, u) else { continue };
-                    let cos = ns.dot(s.wi);
-                    // A light below the geometric surface is blocked by the surface itself.
-                    if cos <= 0.0 || ng.dot(s.wi) <= 0.0 {
-                        continue;
-                    }
-                    LambertSample { toward: s.wi, target: s.target, weight: s.weight, cos }
+                    prepared.sample(si.p, u).and_then(|s| s.facing(ns, ng))
                 };
+                let Some(s) = s else { continue };
                 let shadow = match s.target {
                     Some(y) => origin.ray_to(y),
                     None => origin.ray(s.toward),

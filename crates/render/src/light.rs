@@ -94,6 +94,21 @@ pub struct LightSample {
     pub weight: Vec3,
 }
 
+impl LightSample {
+    /// This sample for a receiver with unit shading and geometric normals `ns` and `ng`,
+    /// with its cosine n_s·ω_i: `None` where the light is below either normal (a light
+    /// below the geometric surface is blocked by the surface itself).
+    #[inline]
+    #[must_use]
+    pub fn facing(self, ns: Vec3, ng: Vec3) -> Option<LambertSample> {
+        let cos = ns.dot(self.wi);
+        if cos <= 0.0 || ng.dot(self.wi) <= 0.0 {
+            return None;
+        }
+        Some(LambertSample { toward: self.wi, target: self.target, weight: self.weight, cos })
+    }
+}
+
 /// One sampled connection from a shading point to a light, for a receiver that reflects
 /// the same in every direction (a Lambertian one): what it needs is the irradiance the
 /// sample brings, `weight · cos` (a [`LightSample`]'s weight times the cosine at the
@@ -406,14 +421,7 @@ impl PreparedLight {
         if let Light::Triangles { ref emitter, .. } = self.light {
             return emitter.sample_lambert(p, ns, ng, u);
         }
-        let s = self.light.sample(p, u)?;
-        let cos = ns.dot(s.wi);
-        (cos > 0.0 && ng.dot(s.wi) > 0.0).then_some(LambertSample {
-            toward: s.wi,
-            target: s.target,
-            weight: s.weight,
-            cos,
-        })
+        self.light.sample(p, u)?.facing(ns, ng)
     }
 }
 

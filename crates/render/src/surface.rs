@@ -215,6 +215,11 @@ impl MeshSet {
 mod tests {
     use super::*;
 
+    /// A vector's bits, for comparisons to the bit.
+    fn bits(v: Vec3) -> [u32; 3] {
+        v.to_array().map(f32::to_bits)
+    }
+
     #[test]
     fn hits_carry_each_triangles_own_unit_normal_and_a_collapsed_one_faces_the_ray() {
         let mesh = |positions: Vec<Vec3>, indices: Vec<[u32; 3]>| Mesh {
@@ -242,11 +247,7 @@ mod tests {
         for (prim, want) in (1u32..).zip(expect) {
             let hit = Hit { t: 1.0, u: 0.25, v: 0.25, prim };
             let si = set.interaction(&ray, &hit);
-            assert_eq!(
-                si.ng.to_array().map(f32::to_bits),
-                want.to_array().map(f32::to_bits),
-                "triangle {prim}"
-            );
+            assert_eq!(bits(si.ng), bits(want), "triangle {prim}");
         }
     }
 
@@ -290,11 +291,7 @@ mod tests {
                 } else {
                     ((1.0 - u - v) * normals[i0] + u * normals[i1] + v * normals[i2]).normalize()
                 };
-                assert_eq!(
-                    si.ns.to_array().map(f32::to_bits),
-                    want.to_array().map(f32::to_bits),
-                    "{normals:?}"
-                );
+                assert_eq!(bits(si.ns), bits(want), "{normals:?}");
             }
         }
     }
